@@ -1,0 +1,5 @@
+import sys
+
+from quadgsl.cli import main
+
+sys.exit(main())

@@ -1,0 +1,1 @@
+"""quadgsl.experiments: sweeps and campaigns (parallel executors)."""

@@ -1,0 +1,1 @@
+"""quadgsl.plume"""
