@@ -1,0 +1,148 @@
+"""Mission plots (PNG): the paper's Figures 15–18 (top-down trajectory on the concentration map),
+Figure 19 (distance to the source over time) and Figure 21 (measured concentration over time).
+
+Pure matplotlib (Agg backend) on plain arrays, so the plots can be redrawn from a saved mission log
+(``mission.npz``) without MuJoCo. Frames: world x east, y north, metres, origin at the map's SW
+corner; grids ``(ny, nx)`` with row = iy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from quadgsl.io import atomic_path
+
+
+@dataclass(frozen=True)
+class PlotStyle:
+    """Figure look, shared by the three mission plots."""
+
+    dpi: int = 110  # ~100 KB PNGs: small enough to ship a few under docs/
+    width_in: float = 6.4  # matplotlib's default width; readable on a laptop screen
+    conc_cmap: str = "viridis"  # perceptually uniform, readable in grey scale
+    obstacle_rgba: tuple[float, float, float, float] = (0.25, 0.25, 0.25, 1.0)  # dark blocks
+    path_color: str = "tab:red"  # trajectory: contrasts with viridis
+    cell_color: str = "white"  # decision-cell markers on the dark map
+
+
+def _figure(style: PlotStyle, aspect: float = 0.6):
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(style.width_in, style.width_in * aspect), dpi=style.dpi)
+    return plt, fig, ax
+
+
+def _save(plt, fig, path: str | Path) -> Path:
+    path = Path(path)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)
+    return path
+
+
+def plot_trajectory(
+    path: str | Path,
+    conc_map: np.ndarray,
+    occupancy: np.ndarray,
+    cell: float,
+    trunk_xy: np.ndarray,
+    cells: np.ndarray,
+    source_xy: np.ndarray,
+    title: str = "",
+    style: PlotStyle = PlotStyle(),
+) -> Path:
+    """Top-down view: concentration map ``(ny, nx)`` ppm (log colour scale), dilated occupancy
+    ``(ny, nx)`` bool in grey, the walked trunk path ``trunk_xy (N, 2)`` m, the visited decision
+    cells ``cells (K, 2)`` as ``(iy, ix)``, the start (first cell) and the source ``(2,)`` m."""
+    ny, nx = occupancy.shape
+    plt, fig, ax = _figure(style, aspect=ny / max(nx, 1) * 0.85)
+    from matplotlib.colors import LogNorm
+
+    extent = (0.0, nx * cell, 0.0, ny * cell)
+    c = np.asarray(conc_map, dtype=float)
+    positive = c[c > 0]
+    if positive.size:
+        vmax = float(positive.max())
+        vmin = max(float(np.percentile(positive, 5)), vmax * 1e-4)
+        im = ax.imshow(
+            np.clip(c, vmin, None), origin="lower", extent=extent, cmap=style.conc_cmap,
+            norm=LogNorm(vmin=vmin, vmax=vmax), interpolation="nearest",
+        )
+        fig.colorbar(im, ax=ax, label="concentration above background (ppm)", shrink=0.85)
+    occ_rgba = np.zeros((ny, nx, 4))
+    occ_rgba[occupancy] = style.obstacle_rgba
+    ax.imshow(occ_rgba, origin="lower", extent=extent, interpolation="nearest")
+    cells = np.asarray(cells, dtype=float).reshape(-1, 2)
+    if len(cells):
+        cx, cy = (cells[:, 1] + 0.5) * cell, (cells[:, 0] + 0.5) * cell
+        ax.plot(cx, cy, "o", ms=3, color=style.cell_color, alpha=0.8, label="decision cells")
+        ax.plot(cx[0], cy[0], "^", ms=10, color="magenta", mec="k", label="start")
+    xy = np.asarray(trunk_xy, dtype=float).reshape(-1, 2)
+    if len(xy):
+        ax.plot(xy[:, 0], xy[:, 1], "-", lw=1.6, color=style.path_color, label="trunk path")
+    ax.plot(source_xy[0], source_xy[1], "*", ms=16, color="red", mec="k", label="source")
+    ax.set_xlim(0, nx * cell)
+    ax.set_ylim(0, ny * cell)
+    ax.set_xlabel("x east (m)")
+    ax.set_ylabel("y north (m)")
+    ax.set_aspect("equal")
+    ax.legend(loc="upper right", fontsize=7, framealpha=0.7)
+    if title:
+        ax.set_title(title, fontsize=10)
+    return _save(plt, fig, path)
+
+
+def plot_distance(
+    path: str | Path,
+    times: np.ndarray,
+    distance: np.ndarray,
+    success_radius: float | None = None,
+    title: str = "",
+    style: PlotStyle = PlotStyle(),
+) -> Path:
+    """Distance (m) from the trunk to the source over mission time (s since launch): Figure 19.
+    ``times (N,)``, ``distance (N,)``; ``success_radius`` draws the success distance as a dashed line."""
+    plt, fig, ax = _figure(style, aspect=0.45)
+    ax.plot(times, distance, "-", color="tab:blue", lw=1.5)
+    if success_radius is not None:
+        ax.axhline(success_radius, ls="--", color="grey", lw=1, label="success (adjacent cell)")
+        ax.legend(loc="upper right", fontsize=8)
+    ax.set_xlabel("time since launch (s)")
+    ax.set_ylabel("distance to source (m)")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    if title:
+        ax.set_title(title, fontsize=10)
+    return _save(plt, fig, path)
+
+
+def plot_concentration(
+    path: str | Path,
+    times: np.ndarray,
+    readings: np.ndarray,
+    decision_times: np.ndarray | None = None,
+    decision_readings: np.ndarray | None = None,
+    unit: str = "ppm",
+    title: str = "",
+    style: PlotStyle = PlotStyle(),
+) -> Path:
+    """Gas readings of the e-nose over mission time: Figure 21. ``times (S,)``, ``readings (S,)``
+    (every sensor sample); ``decision_times/readings (K,)``: the value recorded for each cell."""
+    plt, fig, ax = _figure(style, aspect=0.45)
+    ax.plot(times, readings, "-", color="tab:green", lw=0.8, alpha=0.8, label="sensor samples")
+    if decision_times is not None and decision_readings is not None and len(decision_times):
+        ax.plot(decision_times, decision_readings, "o", ms=3, color="k", label="recorded per cell")
+    ax.set_xlabel("time since launch (s)")
+    ax.set_ylabel(f"measured concentration ({unit})")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper left", fontsize=8)
+    if title:
+        ax.set_title(title, fontsize=10)
+    return _save(plt, fig, path)
