@@ -1,0 +1,117 @@
+import dataclasses
+
+import numpy as np
+import pytest
+
+from quadgsl import QuadgslError
+from quadgsl.scenario import (
+    Box,
+    generate_family,
+    load_scenario,
+    parse_scenario,
+    save_scenario,
+)
+from quadgsl.terrain.occupancy import occupancy_grid
+
+BASE = """
+size = [10.0, 8.0]
+[inlet]
+side = "west"
+[outlet]
+side = "east"
+[source]
+x = 2.0
+y = 4.0
+"""
+
+
+def test_shipped_scenarios_load_and_round_trip(tmp_path):
+    for name in ("empty15", "lab"):
+        sc = load_scenario(name)
+        back = load_scenario(save_scenario(sc, tmp_path / f"{name}.toml"))
+        assert dataclasses.replace(back, path=None, name=sc.name) == dataclasses.replace(sc, path=None)
+
+
+def test_empty15_matches_the_paper_arena():
+    sc = load_scenario("empty15")
+    assert sc.size == (15.0, 15.0) and not sc.obstacles
+    assert (sc.inlet.side, sc.outlet.side) == ("west", "east")
+    assert sc.inlet.width == 15.0 and sc.outlet.width == 15.0
+
+
+def test_lab_has_the_four_named_starts_and_rough_ground():
+    sc = load_scenario("lab")
+    assert set(sc.starts) == {"exp1", "exp2", "exp3", "exp4"}
+    assert sc.source.gas == "co2" and sc.terrain is not None and sc.obstacles
+    # exp4 is upwind (between the fan wall and the source), exp1/exp2 downwind
+    assert sc.starts["exp4"][0] < sc.source.x < sc.starts["exp2"][0]
+    assert sc.starts["exp1"][0] > sc.source.x
+    occ = occupancy_grid(sc.size, sc.boxes_array(), 0.5)
+    for x, y in sc.starts.values():
+        assert not occ[int(y / 0.5), int(x / 0.5)]
+
+
+def test_defaults_fill_in():
+    sc = parse_scenario(BASE)
+    assert sc.inlet.end == 8.0 and sc.filaments.sigma0 == 0.1 and sc.boxes_array().shape == (0, 5)
+
+
+@pytest.mark.parametrize(
+    "extra, key",
+    [
+        ("[wind]\nspeeed = 1.0\n", "wind.speeed"),
+        ("colour = 1\n", "colour"),
+        ("[[obstacles]]\ncx = 2.0\ncy = 4.0\nsx = 1.0\nsy = 1.0\n", "source"),
+        ("[[obstacles]]\ncx = 5.0\ncy = 4.0\nsx = -1.0\nsy = 1.0\n", "obstacles[0].sx"),
+        ("[starts]\na = [5.0, 4.0]\n[[obstacles]]\ncx = 5.0\ncy = 4.0\nsx = 1.0\nsy = 1.0\n", "starts.a"),
+        ("[starts]\na = [50.0, 4.0]\n", "starts.a"),
+        ("[wind]\nspeed = -0.5\n", "wind.speed"),
+    ],
+)
+def test_invalid_values_name_file_and_key(extra, key):
+    text = BASE.replace("[inlet]", extra + "[inlet]") if extra.startswith("colour") else BASE + extra
+    with pytest.raises(QuadgslError) as ei:
+        parse_scenario(text, "bad.toml")
+    assert "bad.toml" in str(ei.value) and key in str(ei.value)
+
+
+def test_source_outside_and_inlet_equal_outlet_rejected():
+    with pytest.raises(QuadgslError, match="source"):
+        parse_scenario(BASE.replace("x = 2.0", "x = 12.0"), "f.toml")
+    with pytest.raises(QuadgslError, match="inlet"):
+        parse_scenario(BASE.replace('side = "east"', 'side = "west"'), "f.toml")
+    with pytest.raises(QuadgslError, match="size"):
+        parse_scenario(BASE.replace("[10.0, 8.0]", "[-10.0, 8.0]"), "f.toml")
+
+
+def test_malformed_toml_is_one_clear_error(tmp_path):
+    p = tmp_path / "broken.toml"
+    p.write_text("size = [10.0, \n[inlet")
+    with pytest.raises(QuadgslError, match="broken.toml.*malformed TOML"):
+        load_scenario(p)
+
+
+def test_unknown_name_lists_shipped():
+    with pytest.raises(QuadgslError, match="empty15"):
+        load_scenario("no_such_scenario")
+
+
+def test_generator_is_deterministic_and_valid(tmp_path):
+    a = generate_family(3, 4, "t")
+    b = generate_family(3, 4, "t")
+    assert a == b and a != generate_family(4, 4, "t")
+    for sc in a:
+        # it survives a save/load round trip (so it passes validation)
+        back = load_scenario(save_scenario(sc, tmp_path / f"{sc.name}.toml"))
+        assert back.obstacles == sc.obstacles
+        assert sc.is_free(sc.source.x, sc.source.y, sc.source.z)
+        assert len(sc.starts) >= 1
+        # the strips along the inlet and outlet walls are free of obstacles
+        occ = occupancy_grid(sc.size, sc.boxes_array(), 0.5)
+        strip = {"west": occ[:, :2], "east": occ[:, -2:], "south": occ[:2], "north": occ[-2:]}
+        assert not strip[sc.inlet.side].any() and not strip[sc.outlet.side].any()
+
+
+def test_boxes_array_layout():
+    sc = dataclasses.replace(parse_scenario(BASE), obstacles=(Box(5.0, 2.0, 1.0, 2.0, 0.5, 0.3),))
+    np.testing.assert_allclose(sc.boxes_array(), [[5.0, 2.0, 1.0, 2.0, 0.3]])
