@@ -1,0 +1,357 @@
+"""The controller's parameters: ONE typed, frozen, validated configuration.
+
+``ControllerConfig`` nests one frozen dataclass per layer (gait timing and swing height, stance, Raibert
+step placement, body PID, joint/IK, command limits, loop rate). Every field is declared with
+:func:`param`, which records a one-line reason/description and the valid range; the range is
+checked on construction, so an invalid config cannot exist.
+
+Two functions are the stable API used by the parameter sweep (issue 6):
+
+* ``config.with_values({"gait.swing_height": 0.05, ...})`` -> a new validated copy; an unknown
+  name raises :class:`quadgsl.QuadgslError` listing the valid names; a wrong type or a value out of
+  range raises a clear :class:`QuadgslError` too. String values (e.g. from a command line) are
+  parsed to the field's type.
+* ``ControllerConfig.field_names()`` -> ``[(dotted_name, type, (lo, hi), default), ...]``.
+
+Units are SI (m, s, rad, rad/s). Frames: body/trunk frame x forward, y left, z up.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+from quadgsl import QuadgslError
+
+__all__ = [
+    "GaitConfig",
+    "StanceConfig",
+    "RaibertConfig",
+    "BodyPIDConfig",
+    "JointConfig",
+    "CommandLimits",
+    "LoopConfig",
+    "ControllerConfig",
+    "param",
+]
+
+
+def param(default: Any, lo: float | None = None, hi: float | None = None, doc: str = "") -> Any:
+    """A dataclass field with a declared closed range ``[lo, hi]`` and a description."""
+    return field(default=default, metadata={"range": (lo, hi), "doc": doc})
+
+
+def _check_fields(obj: Any, prefix: str) -> None:
+    """Type- and range-check every field of the (flat) dataclass ``obj``."""
+    for f in dataclasses.fields(obj):
+        v = getattr(obj, f.name)
+        name = f"{prefix}.{f.name}"
+        typ = _field_type(f)
+        if typ is bool:
+            if not isinstance(v, bool):
+                raise QuadgslError(f"controller config {name}: expected a bool, got {v!r}")
+            continue
+        if typ is int:
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise QuadgslError(f"controller config {name}: expected an int, got {v!r}")
+        elif typ is float:
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise QuadgslError(f"controller config {name}: expected a number, got {v!r}")
+            if not math.isfinite(v):
+                raise QuadgslError(f"controller config {name}: must be finite, got {v!r}")
+        lo, hi = f.metadata.get("range", (None, None))
+        if (lo is not None and v < lo) or (hi is not None and v > hi):
+            raise QuadgslError(f"controller config {name}={v!r} is out of range [{lo}, {hi}]")
+
+
+_TYPES = {"float": float, "int": int, "bool": bool}
+
+
+def _field_type(f: dataclasses.Field) -> type:
+    t = f.type
+    if isinstance(t, str):
+        t = _TYPES.get(t, t)
+    if t not in (float, int, bool):
+        raise TypeError(f"unsupported config field type {f.type!r} for {f.name}")
+    return t
+
+
+class _Section:
+    """Mixin: validate the fields of a config section on construction."""
+
+    _prefix = ""
+
+    def __post_init__(self) -> None:
+        _check_fields(self, self._prefix)
+
+
+@dataclass(frozen=True)
+class GaitConfig(_Section):
+    """Trot timing and the standing pose."""
+
+    _prefix = "gait"
+    period: float = param(
+        0.30, 0.15, 1.0,
+        "full gait cycle (s); 0.3 s = 0.15 s swing at duty 0.5 (CHAMP 0.25+0.25 s, Pupper swing "
+        "0.15 s): fast enough for a 0.2 m/s trot with short 3 cm half-strides")
+    duty: float = param(
+        0.5, 0.5, 0.8,
+        "stance fraction of the cycle; 0.5 = a pure trot (two feet always on the ground)")
+    swing_height: float = param(
+        0.04, 0.0, 0.08,
+        "swing apex above the stance line (m); 4 cm clears the 3 cm default bumps (CHAMP 0.04 m)")
+    body_height: float = param(
+        0.17, 0.12, 0.225,
+        "nominal foot depth below the hip axis (m); 0.17 m leaves knee bend (hip ~0.8, knee "
+        "~-1.5 rad) for bumps and for the body PID to extend the legs")
+    foot_x_offset: float = param(
+        0.0, -0.05, 0.05,
+        "foot reference point forward of the hip (m); 0 = feet under the hips (CoM at the centre)")
+    foot_y_offset: float = param(
+        0.05, 0.0, 0.1,
+        "foot reference point outboard of the abduction axis (m); = the leg's 0.05 m lateral "
+        "offset, so the abduction joint stays near 0 in the standing pose")
+
+
+@dataclass(frozen=True)
+class StanceConfig(_Section):
+    """The sinusoidal stance x = L(1-2s), z = -depth*cos(pi x / 2L)."""
+
+    _prefix = "stance"
+    depth: float = param(
+        0.004, 0.0, 0.02,
+        "stance penetration depth delta (m); a few mm presses the foot into the ground so the "
+        "position servos keep load on it (spot_mini_mini 3 mm)")
+    max_half_stride: float = param(
+        0.06, 0.01, 0.1,
+        "limit on the half stride L = |v| T_stance / 2 (m); keeps the foot inside the workspace")
+
+
+@dataclass(frozen=True)
+class RaibertConfig(_Section):
+    """Step placement: touchdown offset = (T_stance/2) v + kv (v - v_des) (body frame)."""
+
+    _prefix = "raibert"
+    kv: float = param(
+        0.03, 0.0, 0.3,
+        "velocity feedback gain Kv (s): MIT Cheetah-Software uses 0.03")
+    max_offset: float = param(
+        0.03, 0.0, 0.1,
+        "clip of the feedback part of the offset per axis (m); guards against a bad estimate")
+    velocity_filter: float = param(
+        0.05, 0.0, 1.0,
+        "time constant of the first-order low-pass on the measured body velocity (s)")
+    speed_gain_ki: float = param(
+        0.0, 0.0, 5.0,
+        "integral gain (1/s) on the speed error added to the stance speed, which compensates "
+        "slip (0 = off: pure Raibert)")
+    speed_gain_limit: float = param(
+        0.3, 0.0, 1.0,
+        "limit of that integral correction as a fraction of the command")
+
+
+@dataclass(frozen=True)
+class BodyPIDConfig(_Section):
+    """Roll/pitch PID on the IMU attitude whose output rotates the foot reference points."""
+
+    _prefix = "body"
+    kp: float = param(0.6, 0.0, 5.0, "proportional gain (rad/rad) on roll and pitch")
+    ki: float = param(
+        6.0, 0.0, 50.0,
+        "integral gain (1/s); the integral holds the levelling correction once the body is level")
+    kd: float = param(0.02, 0.0, 1.0, "derivative gain (s), applied to the IMU gyro rate")
+    integral_limit: float = param(
+        0.3, 0.0, 1.0, "anti-windup clamp of the integral term's contribution (rad)")
+    output_limit: float = param(
+        0.3, 0.0, 0.6, "limit of the correction angle on each axis (rad), inside the leg workspace")
+    filter_tau: float = param(
+        0.02, 0.0, 0.5, "time constant of the low-pass on the measured roll/pitch (s)")
+
+
+@dataclass(frozen=True)
+class JointConfig(_Section):
+    """Joint layer: IK and servo targets."""
+
+    _prefix = "joint"
+    knee_min: float = param(
+        -2.6, -3.1, -0.5, "most bent knee angle the IK may return (rad); the knee range is negative")
+    knee_max: float = param(
+        -0.05, -0.5, 0.0, "straightest knee angle the IK may return (rad)")
+
+
+@dataclass(frozen=True)
+class CommandLimits(_Section):
+    """The gait's speed limits; a command outside them is refused (QuadgslError)."""
+
+    _prefix = "limits"
+    max_vx: float = param(0.35, 0.0, 1.0, "largest |forward speed| (m/s) the gait accepts")
+    max_vy: float = param(0.2, 0.0, 1.0, "largest |lateral speed| (m/s)")
+    max_wz: float = param(1.0, 0.0, 3.0, "largest |yaw rate| (rad/s)")
+    max_accel: float = param(
+        0.5, 0.01, 10.0,
+        "slew-rate limit of the linear command (m/s²): 0.2 m/s is reached in 0.4 s, a gentle start")
+    max_yaw_accel: float = param(2.0, 0.01, 50.0, "slew-rate limit of the yaw-rate command (rad/s²)")
+
+
+@dataclass(frozen=True)
+class LoopConfig(_Section):
+    """Rates."""
+
+    _prefix = "loop"
+    rate_hz: float = param(
+        100.0, 50.0, 500.0,
+        "controller rate (Hz); 100 Hz = one control step per 5 physics steps of 2 ms: servo-class "
+        "bandwidth and a small Python overhead per simulated second")
+
+
+_SECTIONS = {
+    "gait": GaitConfig,
+    "stance": StanceConfig,
+    "raibert": RaibertConfig,
+    "body": BodyPIDConfig,
+    "joint": JointConfig,
+    "limits": CommandLimits,
+    "loop": LoopConfig,
+}
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """All controller parameters (one section per layer). Frozen; copies via :meth:`with_values`."""
+
+    gait: GaitConfig = field(default_factory=GaitConfig)
+    stance: StanceConfig = field(default_factory=StanceConfig)
+    raibert: RaibertConfig = field(default_factory=RaibertConfig)
+    body: BodyPIDConfig = field(default_factory=BodyPIDConfig)
+    joint: JointConfig = field(default_factory=JointConfig)
+    limits: CommandLimits = field(default_factory=CommandLimits)
+    loop: LoopConfig = field(default_factory=LoopConfig)
+
+    def __post_init__(self) -> None:
+        for name, cls in _SECTIONS.items():
+            if not isinstance(getattr(self, name), cls):
+                raise QuadgslError(f"controller config section {name!r} must be a {cls.__name__}")
+        # cross-field constraints
+        if self.gait.swing_height >= self.gait.body_height - 0.05:
+            raise QuadgslError(
+                f"controller config gait.swing_height={self.gait.swing_height} must be < gait.body_height - "
+                f"0.05 = {self.gait.body_height - 0.05:.3f}")
+        if self.joint.knee_min >= self.joint.knee_max:
+            raise QuadgslError("controller config joint.knee_min must be < joint.knee_max")
+
+    # ---------------------------------------------------------------- derived quantities
+    @property
+    def dt(self) -> float:
+        """Control period (s)."""
+        return 1.0 / self.loop.rate_hz
+
+    @property
+    def t_stance(self) -> float:
+        """Stance duration (s)."""
+        return self.gait.period * self.gait.duty
+
+    @property
+    def t_swing(self) -> float:
+        """Swing duration (s)."""
+        return self.gait.period * (1.0 - self.gait.duty)
+
+    # ---------------------------------------------------------------- the sweep API
+    @classmethod
+    def field_names(cls) -> list[tuple[str, type, tuple[float | None, float | None], Any]]:
+        """Every tunable parameter: ``(dotted_name, type, (lo, hi), default)``, in declaration
+        order. ``lo``/``hi`` may be None (unbounded); bools have range ``(None, None)``."""
+        out = []
+        for sec, scls in _SECTIONS.items():
+            for f in dataclasses.fields(scls):
+                out.append((f"{sec}.{f.name}", _field_type(f), tuple(f.metadata["range"]), f.default))
+        return out
+
+    @classmethod
+    def describe(cls) -> dict[str, str]:
+        """``{dotted_name: description}`` of every parameter."""
+        return {
+            f"{sec}.{f.name}": f.metadata.get("doc", "")
+            for sec, scls in _SECTIONS.items()
+            for f in dataclasses.fields(scls)
+        }
+
+    def get(self, name: str) -> Any:
+        """The value of the dotted parameter ``name`` (e.g. ``"gait.period"``)."""
+        sec, key = self._split(name)
+        return getattr(getattr(self, sec), key)
+
+    def to_dict(self) -> dict[str, Any]:
+        """``{dotted_name: value}`` of every parameter (JSON-serialisable)."""
+        return {n: self.get(n) for n, *_ in self.field_names()}
+
+    def with_values(self, values: Mapping[str, Any]) -> "ControllerConfig":
+        """A validated copy with the dotted parameters in ``values`` replaced.
+
+        Raises QuadgslError for an unknown name (listing the valid ones), a value of the wrong type
+        or out of its range, or a violated cross-field constraint."""
+        if not isinstance(values, Mapping):
+            raise QuadgslError(f"controller config overrides must be a mapping, got {type(values).__name__}")
+        types = {n: t for n, t, _, _ in self.field_names()}
+        per_section: dict[str, dict[str, Any]] = {}
+        for name, raw in values.items():
+            if name not in types:
+                raise QuadgslError(
+                    f"unknown controller parameter {name!r}; valid names: {', '.join(types)}")
+            sec, key = self._split(name)
+            per_section.setdefault(sec, {})[key] = _coerce(name, types[name], raw)
+        kwargs = {
+            sec: dataclasses.replace(getattr(self, sec), **changes)
+            for sec, changes in per_section.items()
+        }
+        return dataclasses.replace(self, **kwargs)
+
+    @staticmethod
+    def _split(name: str) -> tuple[str, str]:
+        sec, _, key = name.partition(".")
+        if sec not in _SECTIONS or key not in {f.name for f in dataclasses.fields(_SECTIONS[sec])}:
+            valid = ", ".join(n for n, *_ in ControllerConfig.field_names())
+            raise QuadgslError(f"unknown controller parameter {name!r}; valid names: {valid}")
+        return sec, key
+
+
+def _coerce(name: str, typ: type, raw: Any) -> Any:
+    """Convert ``raw`` to ``typ`` where that is unambiguous (numeric strings, ints for floats)."""
+    if isinstance(raw, str):
+        text = raw.strip()
+        try:
+            if typ is bool:
+                low = text.lower()
+                if low in ("1", "true", "yes", "on"):
+                    return True
+                if low in ("0", "false", "no", "off"):
+                    return False
+                raise ValueError(text)
+            return typ(text)
+        except ValueError:
+            raise QuadgslError(
+                f"controller parameter {name}: cannot read {raw!r} as {typ.__name__}") from None
+    if typ is float and isinstance(raw, int) and not isinstance(raw, bool):
+        return float(raw)
+    if typ is float and hasattr(raw, "dtype") and getattr(raw, "shape", None) == ():
+        return float(raw)  # numpy scalar
+    if typ is int and hasattr(raw, "dtype") and getattr(raw, "shape", None) == () and float(raw) == int(raw):
+        return int(raw)
+    if typ is float and not isinstance(raw, bool) and isinstance(raw, float):
+        return raw
+    if typ is int and isinstance(raw, int) and not isinstance(raw, bool):
+        return raw
+    if typ is bool and isinstance(raw, bool):
+        return raw
+    raise QuadgslError(f"controller parameter {name}: expected {typ.__name__}, got {raw!r}")
+
+
+def field_names() -> list[tuple[str, type, tuple[float | None, float | None], Any]]:
+    """Module-level alias of :meth:`ControllerConfig.field_names`."""
+    return ControllerConfig.field_names()
+
+
+def with_values(values: Mapping[str, Any], base: ControllerConfig | None = None) -> ControllerConfig:
+    """Module-level helper: ``(base or ControllerConfig()).with_values(values)``."""
+    return (base or ControllerConfig()).with_values(values)

@@ -1,0 +1,206 @@
+"""The three layers composed: body PID → leg trajectories (trot) → closed-form IK → servo targets.
+
+``Controller(config, robot_params).step(t, state, command) -> q (12,)`` once per control period
+(``config.dt``; 100 Hz by default). Per leg, in the trunk frame (x forward, y left, z up):
+
+1. Reference point ``r_i = hip_i + (front_i·foot_x_offset, side_i·foot_y_offset, −body_height)``.
+2. Leg layer (:mod:`quadgsl.control.gait`): the command ``(vx, vy, wz)`` (slew-rate limited) gives
+   the leg velocity ``v_i = (vx − wz·r_y, vy + wz·r_x)``; in stance the foot follows the sinusoidal
+   stance from its touchdown point backward at ``v_i``; in swing it follows the 12-point Bezier from
+   its lift-off point to the Raibert touchdown ``(T_st/2)·v_meas_i + kv·(v_meas_i − v_i)``.
+3. Body layer (:mod:`quadgsl.control.body`): the roll/pitch PID output rotates the foot targets
+   about the trunk centre, which levels the trunk.
+4. Joint layer (:mod:`quadgsl.control.kinematics`): closed-form IK → 12 joint angles clipped to the
+   joint ranges. ``last_reachable`` tells whether every target was reachable.
+
+The hot path is pure-Python scalar math (no numpy temporaries): ~40 µs per call on this machine.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from quadgsl import QuadgslError
+from quadgsl.control.body import BodyPID, rotate_point, tilt_matrix
+from quadgsl.control.config import ControllerConfig
+from quadgsl.control.gait import TROT_OFFSETS, leg_phase, leg_velocity, raibert_touchdown, stance_point, swing_point
+from quadgsl.control.kinematics import LegKinematics, leg_ik_scalar
+from quadgsl.robot.params import DEFAULT_PARAMS, RobotParams
+
+__all__ = ["RobotState", "Controller", "check_command"]
+
+
+@dataclass
+class RobotState:
+    """What the controller reads each period (estimated state).
+
+    roll, pitch (rad): trunk attitude from the IMU quaternion (ZYX Euler, pitch > 0 = nose down).
+    gyro (3,) rad/s: IMU angular rate, trunk frame. velocity (3,) m/s: trunk linear velocity in the
+    trunk frame (the simulator's free-joint velocity stands in for visual odometry).
+    """
+
+    roll: float = 0.0
+    pitch: float = 0.0
+    gyro: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+
+def check_command(command, config: ControllerConfig) -> tuple[float, float, float]:
+    """Validate a ``(vx, vy, wz)`` command against the gait's limits; QuadgslError if not."""
+    try:
+        vx, vy, wz = (float(c) for c in command)
+    except (TypeError, ValueError):
+        raise QuadgslError(f"command must be three numbers VX,VY,WZ, got {command!r}") from None
+    lim = config.limits
+    for name, v, m, unit in (("vx", vx, lim.max_vx, "m/s"), ("vy", vy, lim.max_vy, "m/s"),
+                             ("wz", wz, lim.max_wz, "rad/s")):
+        if not np.isfinite(v):
+            raise QuadgslError(f"command {name}={v} is not finite")
+        if abs(v) > m + 1e-12:
+            raise QuadgslError(f"command {name}={v} {unit} exceeds the gait's limit ±{m} {unit} "
+                               f"(limits.max_{name})")
+    return vx, vy, wz
+
+
+class Controller:
+    """Stateful three-layer controller; see the module docstring. Each layer is also usable alone
+    (``gait`` functions, :class:`BodyPID`, :class:`LegKinematics`)."""
+
+    def __init__(self, config: ControllerConfig | None = None, robot_params: RobotParams | None = None,
+                 body_control: bool = True):
+        self.config = config or ControllerConfig()
+        self.params = robot_params or DEFAULT_PARAMS
+        self.body_control = bool(body_control)
+        self.kin = LegKinematics.from_params(self.params)
+        c = self.config
+        g = c.gait
+        self.dt = c.dt
+        self.ref = [
+            (float(h[0] + f * g.foot_x_offset), float(h[1] + s * g.foot_y_offset), float(h[2] - g.body_height))
+            for h, f, s in zip(self.kin.hips, self.kin.front, self.kin.side)
+        ]
+        self._hips = [tuple(float(v) for v in h) for h in self.kin.hips]
+        self._side = [float(s) for s in self.kin.side]
+        self._qmin = [float(v) for v in self.kin.q_min]
+        self._qmax = [float(v) for v in self.kin.q_max]
+        self.body = BodyPID(c.body, self.dt)
+        self.q = np.zeros(12)
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to standing: feet at the reference points, integrators cleared, command zero."""
+        self.body.reset()
+        self.cmd = [0.0, 0.0, 0.0]  # slew-limited command in force
+        self.v_f = [0.0, 0.0, 0.0]  # low-passed measured (vx, vy, wz)
+        self.stance = [True] * 4
+        self.off = [[0.0, 0.0] for _ in range(4)]  # current horizontal foot offset from ref
+        self.td = [[0.0, 0.0] for _ in range(4)]  # touchdown offset of the current stance
+        self.lo = [[0.0, 0.0] for _ in range(4)]  # lift-off offset of the current swing
+        self.feet = [list(r) for r in self.ref]
+        self.speed_i = [0.0, 0.0, 0.0]
+        self.last_reachable = True
+        self.t_last = None
+        self._ik_into(self.ref)
+
+    # ------------------------------------------------------------------ pieces
+    def _slew(self, command) -> None:
+        lim = self.config.limits
+        dv = lim.max_accel * self.dt
+        dw = lim.max_yaw_accel * self.dt
+        for j, step in ((0, dv), (1, dv), (2, dw)):
+            e = command[j] - self.cmd[j]
+            self.cmd[j] += step if e > step else (-step if e < -step else e)
+
+    def _ik_into(self, feet) -> bool:
+        ok = True
+        q = self.q
+        l1, l2, d = self.kin.l1, self.kin.l2, self.kin.d
+        for i in range(4):
+            hx, hy, hz = self._hips[i]
+            fx, fy, fz = feet[i]
+            a, h, k, r = leg_ik_scalar(fx - hx, fy - hy, fz - hz, self._side[i], l1, l2, d)
+            ok &= r
+            for j, v in enumerate((a, h, k)):
+                lo, hi = self._qmin[j], self._qmax[j]
+                if v < lo:
+                    v, ok = lo, False
+                elif v > hi:
+                    v, ok = hi, False
+                q[3 * i + j] = v
+        self.last_reachable = ok
+        return ok
+
+    # ------------------------------------------------------------------ the step
+    def step(self, t: float, state: RobotState, command) -> np.ndarray:
+        """Servo targets ``(12,)`` (``data.ctrl`` order; a buffer reused between calls) for time
+        ``t`` (s), estimated ``state`` and body-frame command ``(vx, vy, wz)``."""
+        c = self.config
+        g, st, rb = c.gait, c.stance, c.raibert
+        dt = self.dt
+        self._slew(command)
+        # velocity estimate, low-passed
+        vel, gyro = state.velocity, state.gyro
+        a = dt / (rb.velocity_filter + dt)
+        meas = (float(vel[0]), float(vel[1]), float(gyro[2]))
+        vf = self.v_f
+        for j in range(3):
+            vf[j] += a * (meas[j] - vf[j])
+        vx, vy, wz = self.cmd
+        # optional integral speed correction against slip (applied to the stance speed)
+        if rb.speed_gain_ki > 0.0:
+            for j, cj in enumerate((vx, vy, wz)):
+                lim = rb.speed_gain_limit * abs(cj)
+                v = self.speed_i[j] + rb.speed_gain_ki * (cj - vf[j]) * dt
+                self.speed_i[j] = lim if v > lim else (-lim if v < -lim else v)
+        si = self.speed_i
+        svx, svy, swz = vx + si[0], vy + si[1], wz + si[2]
+        t_st = c.t_stance
+        Lmax = st.max_half_stride
+        if self.body_control:
+            ur, up = self.body.update(state.roll, state.pitch, float(gyro[0]), float(gyro[1]))
+            R = tilt_matrix(ur, up)
+        else:
+            R = None
+        feet = self.feet
+        for i in range(4):
+            rx, ry, rz = self.ref[i]
+            in_stance, s = leg_phase(t, g.period, g.duty, TROT_OFFSETS[i])
+            off = self.off[i]
+            if in_stance:
+                if not self.stance[i]:  # touchdown
+                    self.td[i][0], self.td[i][1] = off
+                    self.stance[i] = True
+                lvx, lvy = leg_velocity(svx, svy, swz, rx, ry)
+                hx, hy = 0.5 * t_st * lvx, 0.5 * t_st * lvy
+                n = (hx * hx + hy * hy) ** 0.5
+                if n > Lmax:
+                    hx, hy = hx * Lmax / n, hy * Lmax / n
+                td = self.td[i]
+                ox, oy, oz = stance_point(s, (td[0] - hx, td[1] - hy), (hx, hy), st.depth)
+            else:
+                if self.stance[i]:  # lift-off
+                    self.lo[i][0], self.lo[i][1] = off
+                    self.stance[i] = False
+                dvx, dvy = leg_velocity(vx, vy, wz, rx, ry)
+                mvx, mvy = leg_velocity(vf[0], vf[1], vf[2], rx, ry)
+                px, py = raibert_touchdown((mvx, mvy), (dvx, dvy), t_st, rb.kv, rb.max_offset)
+                n = (px * px + py * py) ** 0.5
+                lim = Lmax + rb.max_offset
+                if n > lim:
+                    px, py = px * lim / n, py * lim / n
+                ox, oy, oz = swing_point(s, self.lo[i], (px, py), g.swing_height)
+            off[0], off[1] = ox, oy
+            fx, fy, fz = rx + ox, ry + oy, rz + oz
+            if R is not None:
+                fx, fy, fz = rotate_point(R, fx, fy, fz)
+            f = feet[i]
+            f[0], f[1], f[2] = fx, fy, fz
+        self._ik_into(feet)
+        self.t_last = t
+        return self.q
+
+    def foot_targets(self) -> np.ndarray:
+        """``(4, 3)`` foot targets (trunk frame) of the last step."""
+        return np.array(self.feet)

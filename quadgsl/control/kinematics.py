@@ -1,0 +1,182 @@
+"""Joint layer: closed-form forward and inverse kinematics of the 3-DoF legs.
+
+Geometry (``quadgsl.robot.params.RobotParams``; docs/INTERFACES.md): per leg an abduction joint about
+the trunk's +x at the hip ``(±hip_x, ±hip_y, 0)``; the leg plane is offset laterally by
+``±abduction_offset`` (+ for left legs); the hip and knee joints rotate about +y; thigh length
+``l1``, shank length ``l2``; zero angles = leg straight down; positive hip/knee rotation moves the
+foot backward (−x); the knee is bent negatively (knee behind the foot line).
+
+Frames: "leg frame" = the hip link's frame at zero abduction (axes parallel to the trunk frame,
+origin on the abduction axis at the hip); "trunk frame" = the body frame (x forward, y left, z up).
+
+All functions are vectorised over legs: angles ``q`` have shape ``(..., 3)`` = (abduction, hip,
+knee); positions ``p`` have shape ``(..., 3)``; ``side`` has shape ``(...)`` with +1 for left
+legs and −1 for right legs.
+
+FK, for one leg: in the leg plane ``x = −l1 sin h − l2 sin(h+k)``, ``z = −l1 cos h − l2 cos(h+k)``;
+then the point ``(x, side·d, z)`` is rotated about +x by the abduction angle ``a``.
+
+IK: (1) abduction from the foot's (y, z): the foot lies on a circle of radius ``d`` around the
+abduction axis' tangent, ``L = sqrt(y² + z² − d²)`` is the in-plane leg depth and
+``a = atan2(z, y) − atan2(−L, side·d)``; (2) knee by the law of cosines on the in-plane distance
+``D² = x² + L²``: ``cos k = (D² − l1² − l2²) / (2 l1 l2)``, negative branch; (3) hip
+``h = atan2(−x, L) − atan2(l2 sin k, l1 + l2 cos k)``. Unreachable targets are clamped to the
+nearest reachable distance (and flagged); every arccos argument is clipped to [−1, 1].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import acos, atan2, cos, sin, sqrt
+
+import numpy as np
+
+from quadgsl.robot.params import DEFAULT_PARAMS, LEGS, RobotParams, leg_signs
+
+__all__ = ["LegKinematics", "leg_fk", "leg_ik", "leg_ik_scalar"]
+
+#: Margin (m) kept from the fully folded leg when a target is clamped (avoids D = 0).
+_REACH_MARGIN = 1e-6
+#: Tolerance (m²) on the reachability test, for targets computed by FK in floating point.
+_TOL = 1e-12
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def leg_fk(q: np.ndarray, side: np.ndarray, l1: float, l2: float, d: float) -> np.ndarray:
+    """Foot centre ``(..., 3)`` in the leg frame for joint angles ``q (..., 3)``."""
+    q = np.asarray(q, dtype=float)
+    a, h, k = q[..., 0], q[..., 1], q[..., 2]
+    x = -l1 * np.sin(h) - l2 * np.sin(h + k)
+    zp = -l1 * np.cos(h) - l2 * np.cos(h + k)
+    yp = np.asarray(side, dtype=float) * d
+    ca, sa = np.cos(a), np.sin(a)
+    return np.stack([x, yp * ca - zp * sa, yp * sa + zp * ca], axis=-1)
+
+
+def leg_ik(
+    p: np.ndarray, side: np.ndarray, l1: float, l2: float, d: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Joint angles ``(..., 3)`` placing the foot centre at ``p (..., 3)`` (leg frame), and a bool
+    ``(...)`` array that is False where the target was unreachable and had to be clamped."""
+    p = np.asarray(p, dtype=float)
+    side = np.asarray(side, dtype=float)
+    x, y, z = p[..., 0], p[..., 1], p[..., 2]
+    ok = np.ones(np.broadcast(x, side).shape, dtype=bool)
+    # (1) abduction: the distance from the abduction axis must be at least the lateral offset d
+    r2 = y * y + z * z
+    ok &= r2 >= d * d - _TOL
+    L = np.sqrt(np.maximum(r2 - d * d, 0.0))
+    a = _wrap(np.arctan2(z, y) - np.arctan2(-L, side * d))
+    # (2) knee from the in-plane distance, clamped to the reachable annulus
+    D2 = x * x + L * L
+    dmin, dmax = abs(l1 - l2), l1 + l2
+    ok &= (D2 >= dmin * dmin - _TOL) & (D2 <= dmax * dmax + _TOL)
+    D = np.sqrt(D2)
+    Dc = np.clip(D, dmin + _REACH_MARGIN, dmax)
+    scale = Dc / np.maximum(D, 1e-12)
+    x = x * scale
+    L = L * scale
+    cos_k = np.clip((Dc * Dc - l1 * l1 - l2 * l2) / (2.0 * l1 * l2), -1.0, 1.0)
+    k = -np.arccos(cos_k)
+    # (3) hip
+    h = _wrap(np.arctan2(-x, L) - np.arctan2(l2 * np.sin(k), l1 + l2 * np.cos(k)))
+    return np.stack([a, h, k], axis=-1), ok
+
+
+def leg_ik_scalar(
+    x: float, y: float, z: float, side: float, l1: float, l2: float, d: float
+) -> tuple[float, float, float, bool]:
+    """Scalar fast path of :func:`leg_ik` for one leg (pure ``math``: ~15x faster than numpy on
+    4 legs, used in the control loop): ``(abduction, hip, knee, reachable)``."""
+    ok = True
+    r2 = y * y + z * z
+    L2 = r2 - d * d
+    if L2 < -_TOL:
+        ok = False
+    L = sqrt(L2) if L2 > 0.0 else 0.0
+    a = atan2(z, y) - atan2(-L, side * d)
+    D2 = x * x + L * L
+    dmin, dmax = abs(l1 - l2), l1 + l2
+    if D2 > dmax * dmax + _TOL or D2 < dmin * dmin - _TOL:
+        ok = False
+        D = sqrt(D2)
+        Dc = min(max(D, dmin + _REACH_MARGIN), dmax)
+        sc = Dc / max(D, 1e-12)
+        x, L, D2 = x * sc, L * sc, Dc * Dc
+    c = (D2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    c = 1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)
+    k = -acos(c)
+    h = atan2(-x, L) - atan2(l2 * sin(k), l1 + l2 * cos(k))
+    # wrap to (-pi, pi]
+    if a > 3.141592653589793:
+        a -= 6.283185307179586
+    elif a <= -3.141592653589793:
+        a += 6.283185307179586
+    if h > 3.141592653589793:
+        h -= 6.283185307179586
+    elif h <= -3.141592653589793:
+        h += 6.283185307179586
+    return a, h, k, ok
+
+
+@dataclass(frozen=True, eq=False)
+class LegKinematics:
+    """The four legs' kinematics built from :class:`RobotParams` (arrays in ``LEGS`` order).
+
+    ``hips (4, 3)``: abduction-axis origins in the trunk frame; ``side (4,)``: +1 left, −1 right.
+    """
+
+    l1: float
+    l2: float
+    d: float
+    hips: np.ndarray
+    side: np.ndarray
+    front: np.ndarray
+    q_min: np.ndarray
+    q_max: np.ndarray
+
+    @classmethod
+    def from_params(cls, params: RobotParams = DEFAULT_PARAMS) -> "LegKinematics":
+        signs = np.array([leg_signs(leg) for leg in LEGS])
+        hips = np.stack([params.hip_position(leg) for leg in LEGS])
+        lo = np.array([params.abduction_range[0], params.hip_range[0], params.knee_range[0]])
+        hi = np.array([params.abduction_range[1], params.hip_range[1], params.knee_range[1]])
+        for arr in (hips, signs):
+            arr.setflags(write=False)
+        return cls(
+            l1=params.thigh_length,
+            l2=params.shank_length,
+            d=params.abduction_offset,
+            hips=hips,
+            side=signs[:, 1].copy(),
+            front=signs[:, 0].copy(),
+            q_min=lo,
+            q_max=hi,
+        )
+
+    # -- per leg, leg frame --------------------------------------------------------------------
+    def fk_leg(self, q: np.ndarray) -> np.ndarray:
+        """Feet ``(4, 3)`` in each leg's frame for angles ``q (4, 3)``."""
+        return leg_fk(q, self.side, self.l1, self.l2, self.d)
+
+    def ik_leg(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Angles ``(4, 3)`` and reachability ``(4,)`` for feet ``p (4, 3)`` in the leg frames."""
+        return leg_ik(p, self.side, self.l1, self.l2, self.d)
+
+    # -- whole body, trunk frame ---------------------------------------------------------------
+    def fk(self, q: np.ndarray) -> np.ndarray:
+        """Feet ``(4, 3)`` in the trunk frame for joint angles ``q`` of shape ``(4, 3)`` or
+        ``(12,)`` (``data.ctrl`` order)."""
+        return self.fk_leg(np.reshape(q, (4, 3))) + self.hips
+
+    def ik(self, feet: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Joint angles ``(4, 3)`` placing the feet at ``feet (4, 3)`` (trunk frame), clipped to the
+        joint ranges, and ``ok (4,)``: False where the target was unreachable or a joint limit
+        clipped it."""
+        q, ok = self.ik_leg(np.asarray(feet, dtype=float) - self.hips)
+        qc = np.clip(q, self.q_min, self.q_max)
+        ok &= np.all(qc == q, axis=-1)
+        return qc, ok
