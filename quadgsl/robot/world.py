@@ -1,0 +1,296 @@
+"""World composition with dm_control's PyMJCF: an arena (floor plane or bump heightfield, box and STL
+obstacles, lights, cameras) with the robot attached by a free joint, compiled into MuJoCo.
+
+World frame: x east, y north, z up, origin at the map's south-west corner; the lowest ground is
+z = 0. Names inside the compiled model carry the attachment prefix ``quadgsl_servo/``; use the
+:class:`World` helpers (``site_id``, ``sensor``, ``actuator_ids`` …) instead of hard-coded names.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Sequence
+
+import numpy as np
+
+from quadgsl import QuadgslError, ensure_gl_backend
+from quadgsl.robot.model import ROBOT_MODEL_NAME, robot_mjcf
+from quadgsl.robot.params import DEFAULT_PARAMS, JOINT_NAMES, LEGS, RobotParams
+from quadgsl.terrain.spec import TerrainSpec
+
+
+@dataclass(frozen=True)
+class ArenaParams:
+    """Simulation and look of the arena."""
+
+    #: Physics step (s): 2 ms keeps the kp-25 servos with 0.02 armature stable under implicitfast.
+    timestep: float = 0.002
+    #: implicitfast: joint damping and actuator velocity terms are integrated implicitly (REFERENCES).
+    integrator: str = "implicitfast"
+    #: Depth of the heightfield's base box below z = 0 (m): MuJoCo's hfield base_z, any positive value.
+    hfield_base: float = 0.05
+    #: The plane under a rough map sits this far below z = 0 (m), so valleys touch the hfield only.
+    plane_below_hfield: float = 0.01
+    #: Offscreen framebuffer (px): the largest video frame size the renderer can use.
+    offscreen_size: tuple[int, int] = (1920, 1080)
+    #: Ground checker tile (m).
+    checker_tile: float = 0.5
+
+
+#: Geoms of the world collide with the robot's (robot: contype 0 / conaffinity 1; world: 1 / 0), so
+#: neither robot-robot nor world-world pairs are ever tested.
+_WORLD_CONTACT = dict(contype=1, conaffinity=0)
+
+
+def build_arena(terrain: TerrainSpec, arena: ArenaParams = ArenaParams()):
+    """The arena as a ``dm_control.mjcf`` RootElement (without the robot)."""
+    ensure_gl_backend()
+    from dm_control import mjcf
+
+    root = mjcf.RootElement(model="quadgsl_world")
+    root.compiler.angle = "radian"
+    root.option.timestep = arena.timestep
+    root.option.integrator = arena.integrator
+    vis_global = getattr(root.visual, "global")
+    vis_global.offwidth, vis_global.offheight = arena.offscreen_size
+    vis_global.azimuth, vis_global.elevation = -130.0, -25.0
+    root.visual.quality.offsamples = 0
+    root.visual.quality.shadowsize = 0
+    root.visual.headlight.ambient = (0.35, 0.35, 0.35)
+    root.visual.headlight.diffuse = (0.6, 0.6, 0.6)
+    root.visual.headlight.specular = (0.0, 0.0, 0.0)
+    lx, ly = terrain.size
+    root.statistic.center = (lx / 2, ly / 2, 0.2)
+    root.statistic.extent = float(max(lx, ly))
+
+    root.asset.add("texture", type="skybox", builtin="gradient", rgb1=(0.4, 0.6, 0.8), rgb2=(0, 0, 0),
+                   width=256, height=1536)
+    root.asset.add("texture", name="grid", type="2d", builtin="checker", rgb1=(0.2, 0.3, 0.4),
+                   rgb2=(0.1, 0.2, 0.3), mark="edge", markrgb=(0.8, 0.8, 0.8), width=300, height=300)
+    reps = (max(1.0, lx / arena.checker_tile), max(1.0, ly / arena.checker_tile))
+    root.asset.add("material", name="grid", texture="grid", texrepeat=reps, reflectance=0.0)
+    root.asset.add("texture", name="ground", type="2d", builtin="checker", rgb1=(0.35, 0.45, 0.3),
+                   rgb2=(0.3, 0.4, 0.25), width=300, height=300)
+    root.asset.add("material", name="ground", texture="ground", texrepeat=reps, reflectance=0.0)
+    root.asset.add("material", name="wood", rgba=(0.72, 0.52, 0.3, 1.0), reflectance=0.0)
+    root.asset.add("material", name="mesh_obstacle", rgba=(0.6, 0.6, 0.65, 1.0), reflectance=0.0)
+
+    wb = root.worldbody
+    wb.add("light", name="sun", pos=(lx / 2, ly / 2, 5.0), dir=(0.3, 0.2, -1.0), directional=True,
+           castshadow=False, diffuse=(0.7, 0.7, 0.7))
+    centre = (lx / 2, ly / 2, 0.0)
+    if terrain.is_rough:
+        heights = terrain.heights()
+        ny, nx = heights.shape
+        peak = max(float(heights.max()), 1e-4)
+        root.asset.add("hfield", name="terrain", nrow=ny, ncol=nx,
+                       size=(lx / 2, ly / 2, peak, arena.hfield_base))
+        wb.add("geom", name="terrain", type="hfield", hfield="terrain", pos=centre, material="ground",
+               **_WORLD_CONTACT)
+        wb.add("geom", name="floor", type="plane", size=(lx / 2 + 5, ly / 2 + 5, 0.05),
+               pos=(lx / 2, ly / 2, -arena.plane_below_hfield), material="grid", **_WORLD_CONTACT)
+    else:
+        wb.add("geom", name="floor", type="plane", size=(lx / 2 + 5, ly / 2 + 5, 0.05), pos=centre,
+               material="grid", **_WORLD_CONTACT)
+    for k, ((cx, cy, sx, sy, yaw), h) in enumerate(zip(terrain.boxes, terrain.box_heights)):
+        wb.add("geom", name=f"box{k}", type="box", size=(sx / 2, sy / 2, h / 2), pos=(cx, cy, h / 2),
+               euler=(0, 0, yaw), material="wood", **_WORLD_CONTACT)
+    for k, m in enumerate(terrain.meshes):
+        verts, faces = m.local_geometry()
+        root.asset.add("mesh", name=f"mesh{k}", vertex=verts.ravel(), face=faces.ravel())
+        wb.add("geom", name=f"mesh{k}", type="mesh", mesh=f"mesh{k}", pos=(m.x, m.y, m.z),
+               euler=(0, 0, m.yaw), material="mesh_obstacle", **_WORLD_CONTACT)
+    wb.add("camera", name="overview", pos=(lx / 2, -0.25 * ly, 0.9 * max(lx, ly)),
+           xyaxes=(1, 0, 0, 0, 0.8, 0.6), fovy=50)
+    return root
+
+
+class World:
+    """A compiled world: ``model``, ``data`` (mujoco) and index helpers.
+
+    Attributes (arrays in ``data.ctrl`` order FL, FR, RL, RR × abduction, hip, knee):
+    ``actuator_ids (12,)``, ``joint_ids (12,)``, ``joint_qpos_adr (12,)``, ``joint_qvel_adr (12,)``,
+    ``root_qpos_adr`` (7 entries from there: x, y, z, qw, qx, qy, qz), ``root_qvel_adr`` (6),
+    ``trunk_body_id``, ``foot_geom_ids (4,)``, ``foot_site_ids (4,)`` in LEGS order.
+    """
+
+    def __init__(self, model, terrain: TerrainSpec, params: RobotParams, mjcf_root=None):
+        import mujoco
+
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.terrain = terrain
+        self.params = params
+        self.mjcf_root = mjcf_root
+        self.prefix = f"{ROBOT_MODEL_NAME}/"
+        obj = mujoco.mjtObj
+        self.actuator_ids = np.array([self._id(obj.mjOBJ_ACTUATOR, n) for n in JOINT_NAMES])
+        self.joint_ids = np.array([self._id(obj.mjOBJ_JOINT, n) for n in JOINT_NAMES])
+        self.joint_qpos_adr = model.jnt_qposadr[self.joint_ids].copy()
+        self.joint_qvel_adr = model.jnt_dofadr[self.joint_ids].copy()
+        self.trunk_body_id = self._id(obj.mjOBJ_BODY, "trunk")
+        # the free joint sits on the attachment frame, the trunk's parent (at the trunk's pose)
+        free = np.flatnonzero(model.jnt_type == mujoco.mjtJoint.mjJNT_FREE)
+        if len(free) != 1:
+            raise QuadgslError(f"world must have one free joint (the robot's), found {len(free)}")
+        root_joint = int(free[0])
+        self.root_qpos_adr = int(model.jnt_qposadr[root_joint])
+        self.root_qvel_adr = int(model.jnt_dofadr[root_joint])
+        self.foot_geom_ids = np.array([self._id(obj.mjOBJ_GEOM, f"{leg}_foot") for leg in LEGS])
+        self.foot_site_ids = np.array([self._id(obj.mjOBJ_SITE, f"{leg}_foot") for leg in LEGS])
+        self.camera_id = self._id(obj.mjOBJ_CAMERA, "track")
+        self._write_heightfield()
+
+    # -- names -------------------------------------------------------------------------------------
+    def _id(self, objtype, name: str) -> int:
+        import mujoco
+
+        for candidate in (self.prefix + name, name):
+            i = mujoco.mj_name2id(self.model, objtype, candidate)
+            if i >= 0:
+                return int(i)
+        raise QuadgslError(f"no {mujoco.mjtObj(objtype).name[6:].lower()} named {name!r} in the world")
+
+    def site_id(self, name: str) -> int:
+        """Id of a robot site (``imu``, ``enose``, ``anemometer``, ``{LEG}_foot``) or a world site."""
+        import mujoco
+
+        return self._id(mujoco.mjtObj.mjOBJ_SITE, name)
+
+    def body_id(self, name: str) -> int:
+        import mujoco
+
+        return self._id(mujoco.mjtObj.mjOBJ_BODY, name)
+
+    def geom_id(self, name: str) -> int:
+        import mujoco
+
+        return self._id(mujoco.mjtObj.mjOBJ_GEOM, name)
+
+    def sensor(self, name: str) -> np.ndarray:
+        """A live view of ``data.sensordata`` for sensor ``name`` (e.g. ``imu_quat`` (4,), ``imu_gyro``
+        (3,), ``imu_accel`` (3,), ``trunk_pos`` (3,), ``trunk_vel`` (3, trunk frame), ``FL_contact``
+        (1,), ``FL_hip_pos`` / ``FL_hip_vel`` (1,))."""
+        import mujoco
+
+        i = self._id(mujoco.mjtObj.mjOBJ_SENSOR, name)
+        adr, dim = self.model.sensor_adr[i], self.model.sensor_dim[i]
+        return self.data.sensordata[adr : adr + dim]
+
+    # -- state -------------------------------------------------------------------------------------
+    @property
+    def timestep(self) -> float:
+        return float(self.model.opt.timestep)
+
+    def joint_positions(self) -> np.ndarray:
+        """(12,) joint angles (rad) in ctrl order."""
+        return self.data.qpos[self.joint_qpos_adr].copy()
+
+    def joint_velocities(self) -> np.ndarray:
+        """(12,) joint velocities (rad/s) in ctrl order."""
+        return self.data.qvel[self.joint_qvel_adr].copy()
+
+    def set_ctrl(self, q: np.ndarray) -> None:
+        """Servo targets ``q (12,)`` (rad, ctrl order)."""
+        self.data.ctrl[self.actuator_ids] = q
+
+    def trunk_position(self) -> np.ndarray:
+        """(3,) trunk centre in the world frame."""
+        return self.data.xpos[self.trunk_body_id].copy()
+
+    def trunk_rotation(self) -> np.ndarray:
+        """(3, 3) trunk-to-world rotation matrix."""
+        return self.data.xmat[self.trunk_body_id].reshape(3, 3).copy()
+
+    def foot_contacts(self) -> np.ndarray:
+        """(4,) bool: foot touching anything (touch sensor > 0), LEGS order."""
+        return np.array([self.sensor(f"{leg}_contact")[0] > 0 for leg in LEGS])
+
+    def spawn_height(self, x: float, y: float, yaw: float = 0.0) -> float:
+        """Trunk-centre height (m) that puts the stance feet ``spawn_clearance`` above the highest
+        ground under any foot (heightfield, boxes and meshes sampled around each foot)."""
+        p = self.params
+        c, s = np.cos(yaw), np.sin(yaw)
+        foot = p.stance_foot_in_leg()
+        pts = []
+        ring = p.foot_radius + 0.01
+        for leg in LEGS:
+            hip = p.hip_position(leg)
+            sy = 1.0 if leg[1] == "L" else -1.0
+            fx, fy = hip[0] + foot[0], hip[1] + sy * foot[1]
+            for dx, dy in ((0, 0), (ring, 0), (-ring, 0), (0, ring), (0, -ring)):
+                bx, by = fx + dx, fy + dy
+                pts.append((x + c * bx - s * by, y + s * bx + c * by))
+        pts.append((x, y))
+        pts = np.array(pts)
+        ground = float(np.max(self.terrain.ground_height(pts[:, 0], pts[:, 1])))
+        return ground + p.stance_height + p.spawn_clearance
+
+    def reset(self, pose: Sequence[float] | None = None, joint_angles: np.ndarray | None = None) -> None:
+        """Reset the simulation and stand the robot at ``pose = (x, y, yaw)`` (default: map centre,
+        yaw 0) on the terrain, joints and servo targets at the stance pose (or ``joint_angles``)."""
+        import mujoco
+
+        if pose is None:
+            pose = (self.terrain.size[0] / 2, self.terrain.size[1] / 2, 0.0)
+        if len(pose) != 3 or not np.all(np.isfinite(pose)):
+            raise QuadgslError(f"start pose must be (x, y, yaw), got {pose!r}")
+        x, y, yaw = (float(v) for v in pose)
+        lx, ly = self.terrain.size
+        if not (0 <= x <= lx and 0 <= y <= ly):
+            raise QuadgslError(f"start ({x}, {y}) is outside the {lx} x {ly} m map")
+        q = self.params.stance_joint_angles() if joint_angles is None else np.asarray(joint_angles, float)
+        if q.shape != (12,):
+            raise QuadgslError(f"joint_angles must have 12 entries, got shape {q.shape}")
+        m, d = self.model, self.data
+        mujoco.mj_resetData(m, d)
+        a = self.root_qpos_adr
+        d.qpos[a : a + 3] = (x, y, self.spawn_height(x, y, yaw))
+        d.qpos[a + 3 : a + 7] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
+        d.qpos[self.joint_qpos_adr] = q
+        d.ctrl[self.actuator_ids] = q
+        mujoco.mj_forward(m, d)
+
+    def settle(self, seconds: float = 0.5) -> None:
+        """Step with the current servo targets for ``seconds`` (let the robot land and come to rest)."""
+        import mujoco
+
+        for _ in range(int(round(seconds / self.timestep))):
+            mujoco.mj_step(self.model, self.data)
+
+    # -- internals ---------------------------------------------------------------------------------
+    def _write_heightfield(self) -> None:
+        if not self.terrain.is_rough:
+            return
+        h = self.terrain.heights()
+        peak = max(float(h.max()), 1e-4)
+        hid = self.geom_id("terrain")
+        hf = self.model.geom_dataid[hid]
+        adr = self.model.hfield_adr[hf]
+        n = self.model.hfield_nrow[hf] * self.model.hfield_ncol[hf]
+        # MuJoCo's hfield row 0 is at -y (south), matching heights (iy, ix) with iy = 0 at y = 0.
+        self.model.hfield_data[adr : adr + n] = (h / peak).ravel()
+
+
+def build_world(
+    terrain: TerrainSpec | None = None,
+    start: Sequence[float] | None = None,
+    params: RobotParams = DEFAULT_PARAMS,
+    arena: ArenaParams = ArenaParams(),
+) -> World:
+    """Compose and compile a world: ``terrain`` (default: a flat 6 × 6 m map) with the robot attached
+    by a free joint, reset to stand at ``start = (x, y, yaw)`` (default: the map centre)."""
+    import mujoco
+
+    terrain = TerrainSpec() if terrain is None else terrain
+    root = build_arena(terrain, arena)
+    robot = robot_mjcf(params)
+    root.attach(robot).add("freejoint", name="root")
+    xml = root.to_xml_string()
+    try:
+        model = mujoco.MjModel.from_xml_string(xml, root.get_assets())
+    except ValueError as exc:  # pragma: no cover - a bug in the composition, not a user mistake
+        raise QuadgslError(f"world does not compile: {exc}") from exc
+    world = World(model, terrain, params, mjcf_root=root)
+    world.reset(start)
+    return world
