@@ -868,11 +868,10 @@ def solve_for_scenario(
     else:
         boxes = np.array([[b.cx, b.cy, b.sx, b.sy, getattr(b, "yaw", 0.0)] for b in scenario.obstacles])
     mask = rasterize_boxes(size, boxes.reshape(-1, 5), resolution)
-    extra = getattr(scenario, "obstacle_mask", None)
-    if callable(extra):
-        em = extra(resolution)
-        if em is not None:
-            mask |= np.asarray(em, bool)
+    if getattr(scenario, "meshes", ()):
+        from quadgsl.plume.filaments import mesh_height_map  # the plume area's STL rasteriser
+
+        mask |= np.asarray(mesh_height_map(scenario, resolution)) > 0
     if scenario.inlet is None or scenario.outlet is None:
         raise QuadgslError(f"scenario {getattr(scenario, 'name', '?')}: wind needs an inlet and an outlet")
     wind = scenario.wind
