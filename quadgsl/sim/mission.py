@@ -20,7 +20,8 @@ One mission = one episode of the grid environment played by the MuJoCo robot:
    none falls in that window); wind likewise (vector mean, world frame).
 5. **Field time** = ``MissionConfig.launch_offset_s`` (30 s: the paper launches the robot after 30 s of
    dispersion) + simulated seconds since launch. Past the end of the field's time series the field is
-   replayed from ``launch_offset_s`` (a stationary, periodic continuation; see :func:`field_time`).
+   replayed over its stationary part, exactly as the grid environment folds time (see
+   :func:`field_time`).
 6. The episode ends as in the grid environment: success when the robot's cell is the source cell or
    one of its 8 neighbours; failure on a move into an obstacle / off the map (the move is not
    executed — the grid is known, the environment counts it as a collision) or after ``max_steps``
@@ -93,26 +94,32 @@ class MissionConfig:
     video_trail_points: int = 200
 
 
-def field_time(t_since_launch: float | np.ndarray, launch_offset_s: float, duration_s: float):
-    """Field time (s) for a time since launch: ``launch_offset + t``, replayed periodically over
-    ``[launch_offset, duration)`` once the field's series ends (the plume is statistically stationary
-    after the launch offset). A field shorter than the offset is read at its last time."""
-    t = launch_offset_s + np.asarray(t_since_launch, dtype=float)
-    span = duration_s - launch_offset_s
+def field_time(t_since_launch: float, launch_offset_s: float, loop_start_s: float, duration_s: float) -> float:
+    """Field time (s) of a time since launch: ``launch_offset + t``; past the end of the field's
+    series it is folded into its stationary part ``[loop_start, duration)`` (``loop_start`` =
+    :attr:`quadgsl.search.maps.GridMaps.warmup_s`, the same fold as the grid environment's)."""
+    t = launch_offset_s + float(t_since_launch)
+    if t < duration_s:
+        return t
+    span = duration_s - loop_start_s
     if span <= 0:
-        return np.minimum(t, duration_s) if np.ndim(t) else float(min(float(t), duration_s))
-    wrapped = launch_offset_s + np.mod(t - launch_offset_s, span)
-    out = np.where(t < duration_s, t, wrapped)
-    return out if np.ndim(out) else float(out)
+        return float(duration_s)
+    return loop_start_s + (t - loop_start_s) % span
 
 
 def velocity_command(
-    position_xy: np.ndarray, yaw: float, target_xy: np.ndarray, yaw_ref: float, cfg: MissionConfig
+    position_xy: np.ndarray,
+    yaw: float,
+    target_xy: np.ndarray,
+    yaw_ref: float,
+    cfg: MissionConfig,
+    limits: tuple[float, float] = (math.inf, math.inf),
 ) -> np.ndarray:
     """Body-frame command ``(vx, vy, wz)`` (m/s, m/s, rad/s) from the trunk's world position
     ``(2,)`` and yaw to a world target ``(2,)``: a world velocity pointing at the target with speed
-    ``clip(position_gain·distance, min_speed, speed)`` rotated into the body frame, plus a yaw-rate
-    feedback toward ``yaw_ref``."""
+    ``clip(position_gain·distance, min_speed, speed)`` rotated into the body frame and scaled down
+    (direction kept) to fit the gait's ``limits = (max |vx|, max |vy|)``, plus a yaw-rate feedback
+    toward ``yaw_ref``."""
     e = np.asarray(target_xy, dtype=float) - np.asarray(position_xy, dtype=float)
     d = float(np.hypot(e[0], e[1]))
     if d < 1e-9:
@@ -122,6 +129,8 @@ def velocity_command(
     c, s = math.cos(yaw), math.sin(yaw)
     vx = c * vw[0] + s * vw[1]
     vy = -s * vw[0] + c * vw[1]
+    scale = min(1.0, limits[0] / max(abs(vx), 1e-12), limits[1] / max(abs(vy), 1e-12))
+    vx, vy = vx * scale, vy * scale
     yaw_err = math.atan2(math.sin(yaw_ref - yaw), math.cos(yaw_ref - yaw))
     wz = float(np.clip(cfg.yaw_gain * yaw_err, -cfg.max_yaw_rate, cfg.max_yaw_rate))
     return np.array([vx, vy, wz])
@@ -166,6 +175,7 @@ class MissionResult:
     policy: str
     start: tuple[float, float]
     seed: int
+    start_name: str = ""
     success: bool = False
     fell: bool = False
     collision: bool = False
@@ -219,3 +229,486 @@ class MissionResult:
         with atomic_path(path) as tmp:
             np.savez_compressed(tmp, **arrays)
         return Path(path)
+
+
+# ----------------------------------------------------------------------------------------------
+# Inputs: scenario, field, navigation grid, start, policy — all validated BEFORE the run starts.
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass
+class MissionSetup:
+    """Validated inputs of a mission (see :func:`prepare_mission`).
+
+    ``occupancy (ny, nx)`` bool: the navigation grid dilated by the footprint; ``source_cell``,
+    ``start_cell`` as ``(iy, ix)``; ``start_xy (2,)`` m (the start cell's centre); ``shortest_m``: A*
+    length from the start cell to the goal (the overhead-rate denominator)."""
+
+    scenario: Any
+    field: Any
+    maps: Any
+    occupancy: np.ndarray
+    source_cell: tuple[int, int]
+    start_name: str
+    start_cell: tuple[int, int]
+    start_xy: np.ndarray
+    policy_spec: str
+    policy: Any
+    shortest_m: float
+    cfg: MissionConfig
+    robot_params: Any
+
+
+def parse_start(start: str | tuple[float, float], scenario: Any) -> tuple[str, tuple[float, float]]:
+    """A start given as ``"X,Y"`` (m) or a scenario's named start → ``(label, (x, y))``."""
+    if isinstance(start, str):
+        starts = dict(getattr(scenario, "starts", {}) or {})
+        if start in starts:
+            x, y = starts[start]
+            return start, (float(x), float(y))
+        parts = start.split(",")
+        try:
+            if len(parts) != 2:
+                raise ValueError
+            x, y = float(parts[0]), float(parts[1])
+        except ValueError:
+            names = ", ".join(sorted(starts)) or "none"
+            raise QuadgslError(
+                f"--start {start!r}: expected X,Y in metres or a named start of scenario "
+                f"{scenario.name!r} (named starts: {names})"
+            ) from None
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise QuadgslError(f"--start {start!r}: coordinates must be finite")
+        return f"{x:g},{y:g}", (x, y)
+    x, y = (float(v) for v in start)
+    return f"{x:g},{y:g}", (x, y)
+
+
+def check_start_cell(xy: tuple[float, float], occupancy: np.ndarray, cell: float, label: str, scenario_name: str) -> tuple[int, int]:
+    """The free grid cell holding ``xy``; a :class:`QuadgslError` when it is off the map or blocked
+    (inside an obstacle dilated by the robot's footprint)."""
+    ny, nx = occupancy.shape
+    x, y = xy
+    if not (0.0 <= x < nx * cell and 0.0 <= y < ny * cell):
+        raise QuadgslError(
+            f"start {label} = ({x:g}, {y:g}) m is outside the map of scenario {scenario_name!r} "
+            f"({nx * cell:g} m x {ny * cell:g} m)"
+        )
+    c = cell_of(np.array([x, y]), cell)
+    if occupancy[c]:
+        raise QuadgslError(
+            f"start {label} = ({x:g}, {y:g}) m lies in an obstacle of scenario {scenario_name!r} "
+            f"(cell (iy, ix) = {c} is blocked once obstacles are dilated by the robot's footprint)"
+        )
+    return c
+
+
+def load_scenario_and_field(spec: str) -> tuple[Any, Any]:
+    """``(scenario, field)`` of a scenario name or TOML/field path; a :class:`QuadgslError` when the
+    scenario has no plume field (build one with ``quadgsl fields``)."""
+    from quadgsl.scenario import load_scenario
+
+    p = Path(spec)
+    if p.suffix == ".npz":  # a field file: it carries its scenario
+        from quadgsl.plume.field import load_field
+
+        fld = _load_field_or_fail(load_field, spec, spec)
+        return fld.scenario, fld
+    scenario = load_scenario(spec)
+    from quadgsl.plume.field import load_field
+
+    target = scenario.path if p.suffix == ".toml" and scenario.path else scenario.name
+    fld = _load_field_or_fail(load_field, target, spec)
+    return scenario, fld
+
+
+def _load_field_or_fail(load_field: Callable[[str], Any], target: str, spec: str) -> Any:
+    try:
+        return load_field(target)
+    except QuadgslError as exc:
+        raise QuadgslError(
+            f"scenario {spec!r} has no usable plume field ({exc}); build one with `quadgsl fields`"
+        ) from None
+    except FileNotFoundError as exc:
+        raise QuadgslError(
+            f"scenario {spec!r} has no plume field ({exc}); build one with `quadgsl fields`"
+        ) from None
+
+
+def prepare_mission(
+    scenario: str | Any,
+    policy: str,
+    start: str | tuple[float, float],
+    cfg: MissionConfig = MissionConfig(),
+    robot_params: Any = None,
+    field: Any = None,
+) -> MissionSetup:
+    """Validate every input of a mission and build what the loop needs; raises
+    :class:`QuadgslError` (before any physics) for a start off the map or in an obstacle, a policy
+    whose observation window does not fit, or a scenario without a field.
+
+    ``scenario``: a name / path (its field is loaded) or a scenario object together with ``field``
+    (e.g. a :class:`quadgsl.search.synthetic.SyntheticField`)."""
+    from quadgsl.robot.params import RobotParams
+    from quadgsl.search.astar import astar, goal_cells
+    from quadgsl.search.maps import GridMaps
+
+    params = robot_params or RobotParams()
+    if isinstance(scenario, str):
+        scen, fld = load_scenario_and_field(scenario)
+    else:
+        if field is None:
+            raise QuadgslError("prepare_mission: a scenario object needs its field")
+        scen, fld = scenario, field
+    maps = GridMaps.from_field(fld, cell=cfg.cell, dilate_radius=params.footprint_radius)
+    occ = maps.occupancy
+    label, xy = parse_start(start, scen)
+    start_cell = check_start_cell(xy, occ, cfg.cell, label, scen.name)
+    pol = _make_policy(policy, maps, cfg)
+    shortest = astar(occ, start_cell, goal_cells(occ, maps.source_cell)) * cfg.cell
+    if not math.isfinite(shortest):
+        raise QuadgslError(
+            f"start {label} of scenario {scen.name!r}: the source cannot be reached on the "
+            f"navigation grid (obstacles dilated by {params.footprint_radius:.2f} m)"
+        )
+    return MissionSetup(
+        scenario=scen, field=fld, maps=maps, occupancy=occ, source_cell=tuple(maps.source_cell),
+        start_name=label, start_cell=start_cell, start_xy=cell_centre(start_cell, cfg.cell),
+        policy_spec=policy, policy=pol, shortest_m=float(shortest), cfg=cfg, robot_params=params,
+    )
+
+
+#: Height (m) of obstacle blocks of a scenario object that does not say (synthetic test scenarios).
+DEFAULT_BLOCK_HEIGHT = 0.6
+
+
+def terrain_for_scenario(scenario: Any, cache: str | Path | None = None) -> Any:
+    """The :class:`~quadgsl.terrain.spec.TerrainSpec` of a scenario: its size, its obstacle blocks
+    (with their heights) and its rough ground. A scenario's ``terrain.region = (x0, y0, x1, y1)``
+    restricts the bumps to that rectangle (flat elsewhere, with a one-bump-spacing cosine taper at
+    the edges); the masked heights are written once to a heightfield file in ``cache`` (default
+    ``$QUADGSL_CACHE`` or ``~/.cache/quadgsl``) keyed by the terrain parameters."""
+    import hashlib
+    import os
+
+    from quadgsl.terrain import heightfield as hf
+    from quadgsl.terrain.spec import TerrainSpec
+
+    boxes = np.asarray(scenario.boxes_array(), dtype=float).reshape(-1, 5)
+    heights = (
+        np.asarray(scenario.box_heights(), dtype=float)
+        if hasattr(scenario, "box_heights")
+        else np.full(len(boxes), DEFAULT_BLOCK_HEIGHT)
+    )
+    size = tuple(float(v) for v in scenario.size)
+    tp = getattr(scenario, "terrain", None)
+    common = dict(size=size, boxes=tuple(map(tuple, boxes)), box_heights=tuple(heights))
+    if tp is None or tp.kind != "rough":
+        return TerrainSpec(kind="flat", **common)
+    spec = TerrainSpec(kind="rough", bump_height=tp.bump_height, bump_spacing=tp.bump_spacing, seed=tp.seed, **common)
+    if tp.region is None:
+        return spec
+    x0, y0, x1, y1 = (float(v) for v in tp.region)
+    key = hashlib.sha1(repr((size, tp.bump_height, tp.bump_spacing, tp.seed, tp.region, spec.resolution)).encode()).hexdigest()[:16]
+    root = Path(cache) if cache is not None else Path(os.environ.get("QUADGSL_CACHE", Path.home() / ".cache" / "quadgsl"))
+    path = root / "terrain" / f"{getattr(scenario, 'name', 'scenario')}-{key}.npz"
+    if not path.exists():
+        h = np.array(spec.heights(), dtype=np.float64)
+        rx, ry = spec.sample_spacing()
+        xs = np.arange(h.shape[1]) * rx
+        ys = np.arange(h.shape[0]) * ry
+        taper = tp.bump_spacing
+
+        def ramp(v: np.ndarray, lo: float, hi: float, end: float) -> np.ndarray:
+            """0 outside [lo, hi], 1 inside, cosine over ``taper`` m at an edge not on the map's."""
+            w_lo = np.ones_like(v) if lo <= 0.0 else np.clip((v - lo) / taper, 0.0, 1.0)
+            w_hi = np.ones_like(v) if hi >= end else np.clip((hi - v) / taper, 0.0, 1.0)
+            w = np.where((v >= lo) & (v <= hi), np.minimum(w_lo, w_hi), 0.0)
+            return 0.5 - 0.5 * np.cos(np.pi * w)
+
+        h = h * ramp(ys, y0, y1, size[1])[:, None] * ramp(xs, x0, x1, size[0])[None, :]
+        hf.save_heightfield(path, h.astype(np.float32), spec.resolution)
+    return spec.with_values(heightfield_file=str(path))
+
+
+# ----------------------------------------------------------------------------------------------
+# The loop.
+# ----------------------------------------------------------------------------------------------
+
+
+class _SensorClock:
+    """Calls ``sensor.sample`` at the sensor's own rate (``rate_hz``) and keeps its samples."""
+
+    def __init__(self, sensor: Any, default_hz: float):
+        self.sensor = sensor
+        self.period = 1.0 / float(getattr(sensor, "rate_hz", default_hz))
+        self.next_t = -math.inf
+
+    def due(self, t: float) -> bool:
+        return t + 1e-9 >= self.next_t
+
+    def advance(self, t: float) -> None:
+        self.next_t = (t if self.next_t == -math.inf else self.next_t) + self.period
+        if self.next_t <= t:  # fell behind (coarse control period): do not burst
+            self.next_t = t + self.period
+
+
+def _tilt_and_yaw(R: np.ndarray) -> tuple[float, float, float, float]:
+    """``(tilt, roll, pitch, yaw)`` (rad) of a trunk-to-world rotation ``(3, 3)`` (ZYX Euler)."""
+    tilt = float(np.arccos(np.clip(R[2, 2], -1.0, 1.0)))
+    yaw = math.atan2(R[1, 0], R[0, 0])
+    pitch = math.asin(float(np.clip(-R[2, 0], -1.0, 1.0)))
+    roll = math.atan2(R[2, 1], R[2, 2])
+    return tilt, roll, pitch, yaw
+
+
+def _grid_step_length(a: int) -> float:
+    dy, dx = HEADING_OFFSETS[a]
+    return math.sqrt(2.0) if dx and dy else 1.0
+
+
+class _Body:
+    """The full-body robot stepped one control period at a time: the three-layer controller's servo
+    targets, then ``n`` physics steps. Uses :class:`quadgsl.sim.walk.Walker` when available."""
+
+    def __init__(self, world: Any, controller_config: Any = None):
+        import mujoco
+
+        from quadgsl.control.config import ControllerConfig
+        from quadgsl.control.controller import Controller, RobotState
+
+        self._mj = mujoco
+        self.world = world
+        self.config = controller_config or ControllerConfig()
+        self.controller = Controller(self.config, world.params)
+        self.dt = float(self.config.dt)
+        self.substeps = max(1, int(round(self.dt / world.timestep)))
+        self.state = RobotState()
+        self._gyro = world.sensor("imu_gyro")
+        self._vel = world.sensor("trunk_vel")
+        self.t = 0.0
+        self.physics_steps = 0
+        lim = self.config.limits
+        self.limits = (float(lim.max_vx), float(lim.max_vy))
+
+    def step(self, command: np.ndarray) -> None:
+        w, st = self.world, self.state
+        _, st.roll, st.pitch, _ = _tilt_and_yaw(w.data.xmat[w.trunk_body_id].reshape(3, 3))
+        st.gyro = self._gyro.copy()
+        st.velocity = self._vel.copy()
+        q = self.controller.step(self.t, st, command)
+        w.set_ctrl(q)
+        m, d, step = w.model, w.data, self._mj.mj_step
+        for _ in range(self.substeps):
+            step(m, d)
+        self.physics_steps += self.substeps
+        self.t += self.dt
+
+
+def run_mission(
+    setup: MissionSetup,
+    seed: int = 0,
+    video: str | Path | None = None,
+    progress: bool = False,
+    controller_config: Any = None,
+) -> MissionResult:
+    """Play one mission (module docstring) and return its :class:`MissionResult`.
+
+    ``seed`` drives the sensor noise and any policy randomness (same seed → same result);
+    ``video``: an MP4 path (plume filaments, source marker, trunk trail drawn into the scene);
+    ``progress``: a tqdm bar over decisions on stderr."""
+    from quadgsl.robot.world import build_world
+
+    cfg = setup.cfg
+    wall0 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    sensor_rng, policy_rng = rng.spawn(2)
+    fld, maps, occ = setup.field, setup.maps, setup.occupancy
+    ny, nx = occ.shape
+    source = np.asarray(fld.source, dtype=float)
+    t_loop0, duration = float(maps.warmup_s), float(maps.times[-1])
+
+    terrain = terrain_for_scenario(setup.scenario)
+    x0, y0 = setup.start_xy
+    world = build_world(terrain, start=(x0, y0, 0.0), params=setup.robot_params)
+    body = _Body(world, controller_config)
+    enose_id, anemo_id = world.site_id("enose"), world.site_id("anemometer")
+    data = world.data
+    gas_sensor, anemometer = make_sensors(setup.scenario, sensor_rng)
+    gas_clock = _SensorClock(gas_sensor, 10.0)
+    wind_clock = _SensorClock(anemometer, 20.0)
+    builder = make_observation_builder(setup)
+    policy = setup.policy
+    _reset_policy(policy, policy_rng, setup)
+
+    recorder = None
+    if video:
+        from quadgsl.sim.mission_video import MissionVideo
+
+        recorder = MissionVideo(world, video, setup, cfg)
+
+    res = MissionResult(scenario=setup.scenario.name, policy=setup.policy_spec,
+                        start=(float(x0), float(y0)), seed=int(seed), source_xyz=source)
+    res.start_name = setup.start_name
+    res.gas_unit = str(getattr(gas_sensor, "unit", "ppm"))
+    log_t: list[float] = []
+    log_xyz: list[np.ndarray] = []
+    log_rpy: list[tuple[float, float, float]] = []
+    s_t: list[float] = []
+    s_gas: list[float] = []
+    s_xyz: list[np.ndarray] = []
+    s_near: list[bool] = []  # sample taken within reading_radius of the current target centre
+    w_vals: list[np.ndarray] = []
+    w_near: list[bool] = []
+    log_period = 1.0 / cfg.log_hz
+    next_log = 0.0
+    target_xy = np.array([x0, y0])
+    yaw_ref = 0.0
+    fell = False
+
+    def tick(command: np.ndarray, t_launch: float) -> None:
+        """One control period at time ``t_launch`` (s since launch; negative while settling)."""
+        nonlocal next_log, fell
+        body.step(command)
+        t = t_launch + body.dt
+        tf = field_time(t, cfg.launch_offset_s, t_loop0, duration)
+        xyz = data.xpos[world.trunk_body_id]
+        near = float(np.hypot(xyz[0] - target_xy[0], xyz[1] - target_xy[1])) <= cfg.reading_radius
+        if gas_clock.due(t):
+            pos = data.site_xpos[enose_id].copy()
+            val = gas_reading(gas_sensor, tf, pos, data.site_xmat[enose_id].reshape(3, 3), fld)
+            gas_clock.advance(t)
+            if val is not None:
+                s_t.append(t), s_gas.append(val), s_xyz.append(pos), s_near.append(near)
+        if wind_clock.due(t):
+            R = data.site_xmat[anemo_id].reshape(3, 3)
+            wv = wind_reading(anemometer, tf, data.site_xpos[anemo_id].copy(), R, fld)
+            wind_clock.advance(t)
+            if wv is not None:
+                w_vals.append(wv), w_near.append(near)
+        R = data.xmat[world.trunk_body_id].reshape(3, 3)
+        tilt, roll, pitch, _ = _tilt_and_yaw(R)
+        if t >= next_log - 1e-9 and t >= 0.0:
+            log_t.append(t), log_xyz.append(xyz.copy()), log_rpy.append((roll, pitch, _))
+            next_log = t + log_period
+        ground = float(terrain.ground_height(np.array([xyz[0]]), np.array([xyz[1]]))[0])
+        if tilt > cfg.fall_tilt or xyz[2] - ground < cfg.fall_height:
+            fell = True
+        if recorder is not None:
+            recorder.maybe_capture(t, tf, log_xyz)
+
+    def take_reading() -> tuple[float, np.ndarray]:
+        """The recorded value of the cell just reached (module docstring, item 4)."""
+        near_g = [g for g, n in zip(s_gas, s_near) if n]
+        gas = float(np.mean(near_g)) if near_g else (s_gas[-1] if s_gas else 0.0)
+        near_w = [w for w, n in zip(w_vals, w_near) if n]
+        wind = np.mean(near_w, axis=0) if near_w else (w_vals[-1] if w_vals else np.zeros(2))
+        s_near[:] = [False] * len(s_near)
+        w_near[:] = [False] * len(w_near)
+        return gas, np.asarray(wind, dtype=float)
+
+    # stand and settle before launch; the sensors run during the settle (field time before launch)
+    zero = np.zeros(3)
+    t = -cfg.settle_s
+    while t < -1e-9:
+        tick(zero, t)
+        t += body.dt
+    t = 0.0
+    log_t.append(0.0), log_xyz.append(data.xpos[world.trunk_body_id].copy()), log_rpy.append((0.0, 0.0, 0.0))
+    next_log = log_period
+    cell = setup.start_cell
+    gas, wind = take_reading()
+    cells, cell_t, cell_gas, cell_wind, actions = [cell], [0.0], [gas], [wind], []
+    record_observation(builder, cell, 0.0, gas, wind, setup)
+    grid_len = 0.0
+    reason = ""
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=cfg.max_steps, desc=f"{setup.scenario.name}/{setup.start_name}", unit="cell",
+                   file=__import__("sys").stderr, dynamic_ncols=True, leave=False)
+    try:
+        while True:
+            if fell:
+                reason = "fell"
+                break
+            if is_success_cell(cell, setup.source_cell):
+                reason = "success"
+                break
+            if len(actions) >= cfg.max_steps:
+                reason = "max_steps"
+                break
+            if t >= cfg.time_limit_s:
+                reason = "time_limit"
+                break
+            obs = build_observation(builder, cell, t, setup)
+            a = int(policy_act(policy, obs, setup))
+            if not 0 <= a < 8:
+                raise QuadgslError(f"policy {setup.policy_spec!r} returned heading {a}, expected 0..7")
+            actions.append(a)
+            if bar is not None:
+                bar.update(1)
+            dy, dx = HEADING_OFFSETS[a]
+            nxt = (cell[0] + dy, cell[1] + dx)
+            if not (0 <= nxt[0] < ny and 0 <= nxt[1] < nx) or occ[nxt]:
+                res.collision = True
+                reason = "collision"
+                break
+            target_xy = cell_centre(nxt, cfg.cell)
+            t_cell = t
+            arrived = False
+            while not fell:
+                xyz = data.xpos[world.trunk_body_id]
+                _, _, _, yaw = _tilt_and_yaw(data.xmat[world.trunk_body_id].reshape(3, 3))
+                if np.hypot(xyz[0] - target_xy[0], xyz[1] - target_xy[1]) <= cfg.arrive_tolerance:
+                    arrived = True
+                    break
+                if t - t_cell > cfg.cell_timeout_s or t >= cfg.time_limit_s:
+                    break
+                cmd = velocity_command(xyz[:2], yaw, target_xy, yaw_ref, cfg, body.limits)
+                tick(cmd, t)
+                t += body.dt
+            if not arrived:
+                if not fell:
+                    reason = "stuck" if t < cfg.time_limit_s else "time_limit"
+                break
+            cell = nxt
+            grid_len += _grid_step_length(a) * cfg.cell
+            gas, wind = take_reading()
+            cells.append(cell), cell_t.append(t), cell_gas.append(gas), cell_wind.append(wind)
+            record_observation(builder, cell, t, gas, wind, setup)
+    finally:
+        if bar is not None:
+            bar.close()
+        if recorder is not None:
+            recorder.close(t)
+
+    res.fell = fell
+    res.success = reason == "success"
+    res.reason = reason
+    res.steps = len(actions)
+    res.sim_seconds = float(t)
+    res.physics_steps = body.physics_steps
+    res.log_t = np.asarray(log_t, dtype=float)
+    res.log_xyz = np.asarray(log_xyz, dtype=float).reshape(-1, 3)
+    res.log_rpy = np.asarray(log_rpy, dtype=float).reshape(-1, 3)
+    res.sample_t = np.asarray(s_t, dtype=float)
+    res.sample_gas = np.asarray(s_gas, dtype=float)
+    res.sample_xyz = np.asarray(s_xyz, dtype=float).reshape(-1, 3)
+    res.cells = np.asarray(cells, dtype=int).reshape(-1, 2)
+    res.cell_t = np.asarray(cell_t, dtype=float)
+    res.cell_gas = np.asarray(cell_gas, dtype=float)
+    res.cell_wind = np.asarray(cell_wind, dtype=float).reshape(-1, 2)
+    res.actions = np.asarray(actions, dtype=int)
+    xy = res.log_xyz[:, :2]
+    res.path_length_m = float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0
+    res.grid_path_length_m = float(grid_len)
+    res.shortest_m = setup.shortest_m
+    if setup.shortest_m > 0:
+        res.overhead_rate = res.path_length_m / setup.shortest_m
+        res.overhead_rate_grid = res.grid_path_length_m / setup.shortest_m
+    end = data.xpos[world.trunk_body_id]
+    res.final_distance_m = float(np.hypot(end[0] - source[0], end[1] - source[1]))
+    res.wall_seconds = time.perf_counter() - wall0
+    return res
