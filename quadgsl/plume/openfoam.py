@@ -1,0 +1,233 @@
+"""External CFD wind: the cell-centre CSV files ParaView exports from an OpenFOAM case.
+
+GADEN users run OpenFOAM, then ParaView's "Cell Centers" filter and "Save Data" as CSV, one file per
+time instant ``NAME_i.csv`` (``i = 0, 1, ...``). Each file has one header line naming the columns —
+``U:0,U:1,U:2,Points:0,Points:1,Points:2`` (or Points first, possibly quoted, possibly with extra
+columns such as ``p``; ParaView 5.10+ writes ``U_0`` instead of ``U:0``, accepted too) — and one
+row per CFD cell centre. :func:`read_openfoam_series` regrids the scattered cell centres of one
+horizontal slice onto a regular grid of square cells and returns a :class:`WindSeries`.
+
+Frames: the CSV's own frame (metres). Obstacles are the grid cells with no CFD cell centre within
+``max_distance`` (OpenFOAM meshes have no cells inside obstacles).
+"""
+
+from __future__ import annotations
+
+import csv
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from quadgsl import QuadgslError
+from quadgsl.plume.wind import WindSeries
+
+#: Columns read from every file (x/y velocity and position are required; z is optional).
+REQUIRED = ("U:0", "U:1", "Points:0", "Points:1")
+OPTIONAL = ("U:2", "Points:2")
+
+_SUFFIX = re.compile(r"^(?P<stem>.*)_(?P<i>\d+)\.csv$", re.IGNORECASE)
+
+
+@dataclass(frozen=True)
+class CsvFrame:
+    """One file's data: ``points (N, 3)`` m (z = 0 when absent) and ``velocity (N, 3)`` m/s."""
+
+    path: Path
+    points: np.ndarray
+    velocity: np.ndarray
+
+
+def _canonical(name: str) -> str:
+    """``' "U_0" '`` → ``U:0``; other names are returned stripped."""
+    n = name.strip().strip('"').strip("'").strip()
+    m = re.fullmatch(r"(U|Points)[:_](\d)", n)
+    return f"{m.group(1)}:{m.group(2)}" if m else n
+
+
+def read_csv_frame(path: str | Path) -> CsvFrame:
+    """Read one ParaView cell-centre CSV. Missing column → ``QuadgslError`` naming the file and
+    the column; unreadable numbers → ``QuadgslError`` naming the file."""
+    path = Path(path)
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            header = next(csv.reader(fh), None)
+    except OSError as exc:
+        raise QuadgslError(f"{path}: cannot read wind CSV: {exc}") from None
+    except UnicodeDecodeError:
+        raise QuadgslError(f"{path}: wind CSV is not text") from None
+    if not header:
+        raise QuadgslError(f"{path}: empty wind CSV (no header line)")
+    names = [_canonical(h) for h in header]
+    for col in REQUIRED:
+        if col not in names:
+            raise QuadgslError(
+                f"{path}: missing column {col} (have: {', '.join(names)})"
+            )
+    cols = [names.index(c) for c in REQUIRED] + [names.index(c) if c in names else -1 for c in OPTIONAL]
+    use = sorted({c for c in cols if c >= 0})
+    try:
+        data = np.loadtxt(path, delimiter=",", skiprows=1, usecols=use, ndmin=2, dtype=np.float64)
+    except (ValueError, IndexError) as exc:
+        raise QuadgslError(f"{path}: malformed wind CSV: {exc}") from None
+    if data.shape[0] == 0:
+        raise QuadgslError(f"{path}: wind CSV has no data rows")
+    pos = {c: use.index(c) for c in use}
+
+    def col(k: int) -> np.ndarray:
+        return data[:, pos[k]] if k >= 0 else np.zeros(len(data))
+
+    ux, uy, px, py, uz, pz = (col(c) for c in cols)
+    if not (np.isfinite(data).all()):
+        raise QuadgslError(f"{path}: wind CSV contains non-finite values")
+    return CsvFrame(path, np.stack([px, py, pz], 1), np.stack([ux, uy, uz], 1))
+
+
+def series_files(source: str | Path | Sequence[str | Path]) -> list[Path]:
+    """The files of a series ordered by their integer suffix ``i`` of ``NAME_i.csv``.
+
+    ``source``: a list of files; one ``.csv`` file; a prefix ``dir/NAME`` (files ``dir/NAME_i.csv``);
+    or a directory holding one series.
+    """
+    if isinstance(source, (list, tuple)):
+        files = [Path(p) for p in source]
+    else:
+        src = Path(source)
+        if src.is_dir():
+            files = sorted(src.glob("*.csv"))
+            stems = {m.group("stem") for f in files if (m := _SUFFIX.match(f.name))}
+            if len(stems) > 1:
+                raise QuadgslError(
+                    f"{src}: several wind series in one folder ({', '.join(sorted(stems))}); give the prefix"
+                )
+        elif src.suffix.lower() == ".csv" and src.is_file():
+            files = [src]
+        else:
+            files = sorted(src.parent.glob(f"{src.name}_*.csv"))
+            files = [f for f in files if (m := _SUFFIX.match(f.name)) and m.group("stem") == src.name]
+    if not files:
+        raise QuadgslError(f"{source}: no wind CSV files (expected NAME_0.csv, NAME_1.csv, ...)")
+
+    def key(p: Path) -> tuple[int, str]:
+        m = _SUFFIX.match(p.name)
+        return (int(m.group("i")) if m else -1, p.name)
+
+    return sorted(files, key=key)
+
+
+def _slice(frame: CsvFrame, height: float | None) -> np.ndarray:
+    """Boolean row mask of the points in the horizontal layer nearest ``height`` (all rows when
+    ``height`` is None or the data are 2-D)."""
+    z = frame.points[:, 2]
+    levels = np.unique(np.round(z, 6))
+    if height is None or len(levels) == 1:
+        return np.ones(len(z), bool)
+    lev = levels[np.argmin(np.abs(levels - height))]
+    dz = np.min(np.diff(levels)) if len(levels) > 1 else 0.0
+    return np.abs(z - lev) <= 0.5 * dz + 1e-9
+
+
+def read_openfoam_series(
+    source: str | Path | Sequence[str | Path],
+    cell: float,
+    dt: float,
+    height: float | None = None,
+    origin: tuple[float, float] | None = None,
+    size: tuple[float, float] | None = None,
+    method: str = "linear",
+    max_distance: float | None = None,
+) -> WindSeries:
+    """Read a series of ParaView cell-centre CSVs and regrid it onto ``cell``-metre cells.
+
+    ``dt``: the time between consecutive files (s); frame ``k`` (k-th smallest suffix) is at
+    ``k·dt``. ``height``: keep the layer of CFD cell centres nearest this z (m) (None: all points,
+    for 2-D data). ``origin``/``size``: the regular grid's SW corner and extent (m, CSV frame);
+    default: the bounding box of the points grown by half the CFD spacing. ``method``: "linear"
+    (Delaunay barycentric, nearest outside the hull) or "nearest". ``max_distance``: grid cells
+    farther than this from every CFD cell centre are obstacles (default: the larger of ``cell`` and
+    the CFD spacing). Returns a :class:`WindSeries` whose ``origin`` is ``origin``.
+    """
+    from scipy.spatial import Delaunay, cKDTree
+
+    if not cell > 0 or not dt > 0:
+        raise QuadgslError(f"wind CSV import: cell and dt must be positive, got {cell}, {dt}")
+    if method not in ("linear", "nearest"):
+        raise QuadgslError(f"wind CSV import: method must be linear|nearest, got {method!r}")
+    files = series_files(source)
+    first = read_csv_frame(files[0])
+    keep = _slice(first, height)
+    pts = first.points[keep, :2]
+    tree = cKDTree(pts)
+    d, _ = tree.query(pts, k=2)
+    spacing = float(np.median(d[:, 1])) if len(pts) > 1 else cell
+    if origin is None or size is None:
+        lo = pts.min(axis=0) - 0.5 * spacing
+        hi = pts.max(axis=0) + 0.5 * spacing
+        origin = (float(lo[0]), float(lo[1])) if origin is None else origin
+        size = (float(hi[0] - origin[0]), float(hi[1] - origin[1])) if size is None else size
+    nx, ny = max(1, int(round(size[0] / cell))), max(1, int(round(size[1] / cell)))
+    xs = origin[0] + (np.arange(nx) + 0.5) * cell
+    ys = origin[1] + (np.arange(ny) + 0.5) * cell
+    gx, gy = np.meshgrid(xs, ys)
+    q = np.stack([gx.ravel(), gy.ravel()], 1)
+    dist, near = tree.query(q)
+    limit = max(cell, spacing) if max_distance is None else float(max_distance)
+    mask = (dist > limit).reshape(ny, nx)
+    weights = None
+    if method == "linear" and len(pts) >= 3:
+        try:
+            tri = Delaunay(pts)
+        except Exception:  # degenerate (collinear) layouts: fall back to nearest
+            tri = None
+        if tri is not None:
+            simp = tri.find_simplex(q)
+            inside = simp >= 0
+            T = tri.transform[simp[inside]]
+            b = np.einsum("nij,nj->ni", T[:, :2], q[inside] - T[:, 2])
+            bary = np.concatenate([b, 1 - b.sum(1, keepdims=True)], 1)
+            weights = (inside, tri.simplices[simp[inside]], bary)
+    u = np.zeros((len(files), ny, nx), np.float32)
+    v = np.zeros_like(u)
+    for k, f in enumerate(files):
+        fr = first if k == 0 else read_csv_frame(f)
+        if k > 0:
+            if len(fr.points) != len(first.points) or not np.allclose(fr.points, first.points, atol=1e-6):
+                raise QuadgslError(f"{f}: cell centres differ from those of {files[0].name}")
+        vel = fr.velocity[keep, :2]
+        val = vel[near]
+        if weights is not None:
+            inside, idx, bary = weights
+            val[inside] = np.einsum("nk,nkc->nc", bary, vel[idx])
+        val[mask.ravel()] = 0.0
+        u[k] = val[:, 0].reshape(ny, nx)
+        v[k] = val[:, 1].reshape(ny, nx)
+    times = dt * np.arange(len(files))
+    return WindSeries(times, u, v, cell, (float(origin[0]), float(origin[1])), mask)
+
+
+def write_openfoam_csv(path: str | Path, points: np.ndarray, velocity: np.ndarray,
+                       points_first: bool = False, extra: dict[str, np.ndarray] | None = None) -> Path:
+    """Write one ParaView-style cell-centre CSV (for tests and for exporting our own wind):
+    ``points (N, 3)``, ``velocity (N, 3)``; quoted headers as ParaView writes them."""
+    from quadgsl.io import atomic_write
+
+    points = np.asarray(points, float).reshape(-1, 3)
+    velocity = np.asarray(velocity, float).reshape(-1, 3)
+    ucols = ['"U:0"', '"U:1"', '"U:2"']
+    pcols = ['"Points:0"', '"Points:1"', '"Points:2"']
+    blocks = [pcols, ucols] if points_first else [ucols, pcols]
+    arrays = [points, velocity] if points_first else [velocity, points]
+    header = blocks[0] + blocks[1]
+    data = np.concatenate(arrays, 1)
+    for name, col in (extra or {}).items():
+        header.append(f'"{name}"')
+        data = np.concatenate([data, np.asarray(col, float).reshape(-1, 1)], 1)
+    with atomic_write(path, "w") as fh:
+        fh.write(",".join(header) + "\n")
+        np.savetxt(fh, data, delimiter=",", fmt="%.6g")
+    return Path(path)
+
+
+__all__ = ["CsvFrame", "read_csv_frame", "read_openfoam_series", "series_files", "write_openfoam_csv"]
