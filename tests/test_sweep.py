@@ -115,7 +115,7 @@ def test_a_point_violating_a_cross_field_constraint_or_a_command_limit_is_refuse
     with pytest.raises(QuadgslError, match="gait.swing_height=0.07, gait.body_height=0.12"):
         run_sweep(spec, tmp_path / "a", executor="serial", run_fn=_fake_walk, progress=False)
     spec = SweepSpec.from_args(["gait.swing_height=0.04"], ["5,0,0"], seeds=1)
-    with pytest.raises(QuadgslError, match="exceeds the controller limit"):
+    with pytest.raises(QuadgslError, match=r"--command 5,0,0 .*exceeds the gait's limit"):
         run_sweep(spec, tmp_path / "b", executor="serial", run_fn=_fake_walk, progress=False)
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
 

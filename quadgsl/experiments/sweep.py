@@ -315,6 +315,7 @@ class SweepSpec:
         """Build the controller config of every point (cross-field constraints included) and check
         the commands against the controller's limits — before any run starts."""
         from quadgsl.control.config import ControllerConfig
+        from quadgsl.control.controller import check_command
 
         base = ControllerConfig()
         for point in self.points():
@@ -323,12 +324,10 @@ class SweepSpec:
             except QuadgslError as exc:
                 raise QuadgslError(f"parameter point {_point_text(point)}: {exc}") from None
             for c in self.commands:
-                limits = (cfg.limits.max_vx, cfg.limits.max_vy, cfg.limits.max_wz)
-                for axis, v, lim in zip(("vx", "vy", "wz"), c, limits):
-                    if abs(v) > lim:
-                        raise QuadgslError(
-                            f"--command {_cmd_text(c)}: |{axis}|={abs(v)} exceeds the controller limit {lim} "
-                            f"(limits.max_{axis})")
+                try:
+                    check_command(c, cfg)
+                except QuadgslError as exc:
+                    raise QuadgslError(f"--command {_cmd_text(c)} at {_point_text(point)}: {exc}") from None
 
     def to_json(self) -> dict[str, Any]:
         return {

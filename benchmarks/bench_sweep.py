@@ -1,0 +1,74 @@
+"""Parallel speed-up of ``quadgsl sweep``: the same sweep with 1 worker and with 2 workers, same run.
+
+Default: a 3 x 3 grid (gait.swing_height x raibert.kv) x 3 seeds of 10 s on rough terrain = 27
+walking runs per executor setting. Reports, per worker count, the elapsed wall time, the sum of the
+per-run wall times, their ratio (effective parallelism) and the speed-up over 1 worker; the load
+average before and after (the machine is shared: other load lowers the speed-up).
+
+    python benchmarks/bench_sweep.py                      # the README figure (~3-5 min on 2 cores)
+    python benchmarks/bench_sweep.py --seconds 2 --seeds 1  # a quick check
+
+Prints a table and, as the last line, one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--set", dest="sets", action="append", default=None, metavar="NAME=VALUES",
+                   help="swept parameters (default: gait.swing_height=0.03:0.05:3 and raibert.kv=0:0.06:3)")
+    p.add_argument("--terrain", default="rough", help="flat|rough (default rough)")
+    p.add_argument("--command", default="0.2,0,0", help="velocity command VX,VY,WZ (default 0.2,0,0)")
+    p.add_argument("--seeds", type=int, default=3, help="seeds per point (default 3)")
+    p.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per run (default 10)")
+    p.add_argument("--workers", default="1,2", help="comma list of worker counts to compare (default 1,2)")
+    p.add_argument("--executor", default="local", choices=("local", "ray"), help="executor (default local)")
+    p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    args = p.parse_args(argv)
+
+    from quadgsl.experiments.sweep import SweepSpec, run_sweep
+
+    sets = args.sets or ["gait.swing_height=0.03:0.05:3", "raibert.kv=0:0.06:3"]
+    spec = SweepSpec.from_args(sets, [args.command], terrain=args.terrain, seeds=args.seeds,
+                               seconds=args.seconds, seed=args.seed)
+    counts = [int(w) for w in args.workers.split(",")]
+    results = []
+    load_before = os.getloadavg()
+    for w in counts:
+        with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
+            t0 = time.perf_counter()
+            rep = run_sweep(spec, tmp, executor=args.executor, workers=w, progress=True, plots=False)
+            elapsed = time.perf_counter() - t0
+        if rep.failed:
+            print(f"{rep.failed} runs failed: {rep.first_error}", file=sys.stderr)
+            return 1
+        results.append({"workers": w, "runs": rep.executed, "elapsed_s": round(elapsed, 2),
+                        "sum_run_wall_s": round(rep.sum_run_wall_s, 2),
+                        "parallelism": round(rep.sum_run_wall_s / elapsed, 3)})
+    base = results[0]["elapsed_s"]
+    for r in results:
+        r["speedup_vs_first"] = round(base / r["elapsed_s"], 3)
+    load_after = os.getloadavg()
+
+    print(f"sweep {' x '.join(a.name for a in spec.axes)}: {len(spec.runs())} runs of {spec.seconds:g} s "
+          f"({args.terrain}, command {args.command}), executor {args.executor}")
+    print(f"{'workers':>7} {'elapsed s':>10} {'sum run wall s':>15} {'sum/elapsed':>12} {'speed-up':>9}")
+    for r in results:
+        print(f"{r['workers']:>7} {r['elapsed_s']:>10.1f} {r['sum_run_wall_s']:>15.1f} {r['parallelism']:>12.2f} "
+              f"{r['speedup_vs_first']:>9.2f}")
+    print(f"load average before {load_before[0]:.2f}, after {load_after[0]:.2f} (cores: {os.cpu_count()})")
+    print(json.dumps({"runs": len(spec.runs()), "seconds": spec.seconds, "results": results,
+                      "loadavg_before": load_before[0], "loadavg_after": load_after[0]}))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
