@@ -33,6 +33,9 @@ class ArenaParams:
     plane_below_hfield: float = 0.01
     #: Offscreen framebuffer (px): the largest video frame size the renderer can use.
     offscreen_size: tuple[int, int] = (1920, 1080)
+    #: Rendering grid of the floor plane (m): MuJoCo draws a plane as quads of this size, so a fine
+    #: value multiplies the triangles the (software) renderer fills; 1 m costs nothing visible.
+    plane_grid: float = 1.0
     #: Ground checker tile (m).
     checker_tile: float = 0.5
 
@@ -69,9 +72,8 @@ def build_arena(terrain: TerrainSpec, arena: ArenaParams = ArenaParams()):
                    rgb2=(0.1, 0.2, 0.3), mark="edge", markrgb=(0.8, 0.8, 0.8), width=300, height=300)
     reps = (max(1.0, lx / arena.checker_tile), max(1.0, ly / arena.checker_tile))
     root.asset.add("material", name="grid", texture="grid", texrepeat=reps, reflectance=0.0)
-    root.asset.add("texture", name="ground", type="2d", builtin="checker", rgb1=(0.35, 0.45, 0.3),
-                   rgb2=(0.3, 0.4, 0.25), width=300, height=300)
-    root.asset.add("material", name="ground", texture="ground", texrepeat=reps, reflectance=0.0)
+    # untextured: texture fetches on the software renderer cost ~1/3 of a frame; the bumps show by shading
+    root.asset.add("material", name="ground", rgba=(0.42, 0.5, 0.33, 1.0), specular=0.1, reflectance=0.0)
     root.asset.add("material", name="wood", rgba=(0.72, 0.52, 0.3, 1.0), reflectance=0.0)
     root.asset.add("material", name="mesh_obstacle", rgba=(0.6, 0.6, 0.65, 1.0), reflectance=0.0)
 
@@ -87,10 +89,12 @@ def build_arena(terrain: TerrainSpec, arena: ArenaParams = ArenaParams()):
                        size=(lx / 2, ly / 2, peak, arena.hfield_base))
         wb.add("geom", name="terrain", type="hfield", hfield="terrain", pos=centre, material="ground",
                **_WORLD_CONTACT)
-        wb.add("geom", name="floor", type="plane", size=(lx / 2 + 5, ly / 2 + 5, 0.05),
-               pos=(lx / 2, ly / 2, -arena.plane_below_hfield), material="grid", **_WORLD_CONTACT)
+        # catches a robot that walks off the map; hidden (group 3) as the heightfield covers the map
+        wb.add("geom", name="floor", type="plane", size=(lx / 2 + 5, ly / 2 + 5, arena.plane_grid),
+               pos=(lx / 2, ly / 2, -arena.plane_below_hfield), material="grid", group=3,
+               **_WORLD_CONTACT)
     else:
-        wb.add("geom", name="floor", type="plane", size=(lx / 2 + 5, ly / 2 + 5, 0.05), pos=centre,
+        wb.add("geom", name="floor", type="plane", size=(lx / 2 + 5, ly / 2 + 5, arena.plane_grid), pos=centre,
                material="grid", **_WORLD_CONTACT)
     for k, ((cx, cy, sx, sy, yaw), h) in enumerate(zip(terrain.boxes, terrain.box_heights)):
         wb.add("geom", name=f"box{k}", type="box", size=(sx / 2, sy / 2, h / 2), pos=(cx, cy, h / 2),

@@ -1,0 +1,224 @@
+"""Headless video of a world: offscreen ``mujoco.Renderer`` (EGL), a camera that follows the trunk,
+extra geoms drawn by callbacks (plume filaments, trajectories), mp4 through mediapy, written
+atomically.
+
+Speed: shadows and reflections are off and ``model.vis.quality.offsamples = 0`` (no multisampling);
+on this 2-core machine that renders 640 × 480 several times faster than the default visuals
+(benchmarks/bench_render.py). Frames stream to ffmpeg while the rollout runs, so memory stays flat.
+"""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from quadgsl import QuadgslError, ensure_gl_backend
+from quadgsl.io import atomic_path
+
+ensure_gl_backend()
+
+import mujoco  # noqa: E402  (after choosing the GL backend)
+
+#: A callback ``fn(scene: mujoco.MjvScene, data: mujoco.MjData) -> None`` adding geoms to a frame.
+GeomCallback = Callable[["mujoco.MjvScene", "mujoco.MjData"], None]
+
+
+@dataclass(frozen=True)
+class CameraParams:
+    """The follow camera (a tracking ``MjvCamera`` on the trunk)."""
+
+    #: Distance from the trunk (m): the 0.3 m robot fills about a third of a 640 px frame.
+    distance: float = 1.3
+    #: Azimuth (deg): looking from behind-left of a robot walking east.
+    azimuth: float = 135.0
+    #: Elevation (deg, negative looks down).
+    elevation: float = -22.0
+    #: Field-of-view margin: none (uses the model's default 45 deg fovy).
+
+
+@dataclass(frozen=True)
+class RenderParams:
+    """Visual switches of the recorder (defaults chosen for speed)."""
+
+    #: Shadows cost a depth pass per light: off.
+    shadows: bool = False
+    #: Reflections re-render the scene mirrored: off.
+    reflections: bool = False
+    #: Multisampling of the offscreen buffer: 0 (none) — the dominant cost on a software GL.
+    offsamples: int = 0
+    #: Extra geoms the scene can hold for callbacks (points of a plume, trajectory segments).
+    max_geom: int = 12000
+
+
+def ffmpeg_ready() -> str:
+    """Point mediapy at an ffmpeg binary (the system one, else imageio-ffmpeg's); return its path."""
+    import mediapy
+
+    exe = shutil.which("ffmpeg")
+    if exe is None:
+        try:
+            import imageio_ffmpeg
+        except ImportError as exc:  # pragma: no cover - a declared dependency
+            raise QuadgslError("video needs ffmpeg: install imageio-ffmpeg or a system ffmpeg") from exc
+        exe = imageio_ffmpeg.get_ffmpeg_exe()
+        mediapy.set_ffmpeg(exe)
+    return exe
+
+
+def add_points(scene: "mujoco.MjvScene", points: np.ndarray, radius: float | np.ndarray,
+               rgba: tuple[float, float, float, float]) -> int:
+    """Append spheres at ``points (N, 3)`` (world, m) of ``radius`` (scalar or (N,)); returns how many
+    fit in the scene (geoms beyond ``scene.maxgeom`` are dropped)."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    radii = np.broadcast_to(np.asarray(radius, dtype=float), (len(pts),))
+    n = min(len(pts), scene.maxgeom - scene.ngeom)
+    eye = np.eye(3).ravel()
+    color = np.asarray(rgba, dtype=np.float32)
+    for i in range(n):
+        g = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_SPHERE, np.full(3, radii[i]), pts[i], eye, color)
+        scene.ngeom += 1
+    return n
+
+
+def add_polyline(scene: "mujoco.MjvScene", points: np.ndarray, width: float,
+                 rgba: tuple[float, float, float, float]) -> int:
+    """Append capsule segments joining consecutive ``points (N, 3)`` (world, m); returns the count."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    n = min(max(len(pts) - 1, 0), scene.maxgeom - scene.ngeom)
+    color = np.asarray(rgba, dtype=np.float32)
+    for i in range(n):
+        g = scene.geoms[scene.ngeom]
+        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), color)
+        mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, width, pts[i], pts[i + 1])
+        scene.ngeom += 1
+    return n
+
+
+class VideoRecorder:
+    """Record frames of ``world`` (a :class:`quadgsl.robot.world.World`) into an mp4.
+
+    ``maybe_capture(t)`` grabs a frame when simulation time ``t`` (s) reaches the next frame time
+    (every ``1 / fps`` s); ``capture()`` grabs one now and returns it ``(height, width, 3) uint8``;
+    ``extra_geoms(fn)`` registers a callback drawing into each frame; ``save(path)`` finishes the
+    video and moves it atomically to ``path``. ``camera``: ``None`` = the follow camera, or the
+    name / id of a model camera (e.g. ``"overview"``).
+    """
+
+    def __init__(self, world, width: int = 640, height: int = 480, fps: float = 30.0,
+                 camera: str | int | None = None, camera_params: CameraParams = CameraParams(),
+                 render_params: RenderParams = RenderParams()):
+        if width <= 0 or height <= 0 or fps <= 0:
+            raise QuadgslError(f"video size and fps must be positive, got {width}x{height} at {fps}")
+        model = world.model
+        if width > model.vis.global_.offwidth or height > model.vis.global_.offheight:
+            raise QuadgslError(
+                f"video {width}x{height} exceeds the offscreen buffer "
+                f"{model.vis.global_.offwidth}x{model.vis.global_.offheight}"
+            )
+        self.world = world
+        self.width, self.height, self.fps = int(width), int(height), float(fps)
+        model.vis.quality.offsamples = render_params.offsamples
+        try:
+            self.renderer = mujoco.Renderer(model, height=self.height, width=self.width,
+                                            max_geom=render_params.max_geom)
+        except Exception as exc:  # mujoco.FatalError: no usable OpenGL context
+            raise QuadgslError(
+                f"cannot open an offscreen OpenGL context ({exc}); headless machines need MUJOCO_GL=egl "
+                "set before mujoco is first imported (quadgsl.ensure_gl_backend())"
+            ) from None
+        flags = self.renderer.scene.flags
+        flags[mujoco.mjtRndFlag.mjRND_SHADOW] = render_params.shadows
+        flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = render_params.reflections
+        self.option = mujoco.MjvOption()
+        if camera is None:
+            cam = mujoco.MjvCamera()
+            cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
+            cam.trackbodyid = world.trunk_body_id
+            cam.distance = camera_params.distance
+            cam.azimuth = camera_params.azimuth
+            cam.elevation = camera_params.elevation
+            self.camera: mujoco.MjvCamera | int | str = cam
+        else:
+            self.camera = camera
+        self._callbacks: list[GeomCallback] = []
+        self._next_t = 0.0
+        self.frames_written = 0
+        self._tmpdir: str | None = None
+        self._writer = None
+        self._tmp_file: Path | None = None
+
+    def extra_geoms(self, callback: GeomCallback) -> None:
+        """Register ``callback(scene, data)``, called after the scene update of every frame."""
+        self._callbacks.append(callback)
+
+    def render(self) -> np.ndarray:
+        """The current frame ``(height, width, 3) uint8`` (not written to the video)."""
+        self.renderer.update_scene(self.world.data, self.camera, self.option)
+        for fn in self._callbacks:
+            fn(self.renderer.scene, self.world.data)
+        return self.renderer.render()
+
+    def capture(self) -> np.ndarray:
+        """Render the current state, append it to the video, return it ``(height, width, 3) uint8``."""
+        frame = self.render()
+        self._ensure_writer().add_image(frame)
+        self.frames_written += 1
+        return frame
+
+    def maybe_capture(self, t: float) -> bool:
+        """Capture when ``t`` (s) has reached the next frame time; returns whether it did."""
+        if t + 1e-9 < self._next_t:
+            return False
+        self.capture()
+        self._next_t += 1.0 / self.fps
+        if self._next_t <= t:  # fell behind (e.g. t jumped): resume from now
+            self._next_t = t + 1.0 / self.fps
+        return True
+
+    def save(self, path: str | Path) -> Path:
+        """Finish the video and move it to ``path`` (.mp4) atomically; returns ``path``."""
+        path = Path(path)
+        if self.frames_written == 0:
+            raise QuadgslError(f"no frames captured, nothing to write to {path}")
+        self._writer.__exit__(None, None, None)
+        self._writer = None
+        with atomic_path(path) as tmp:
+            shutil.move(str(self._tmp_file), tmp)
+        self._cleanup()
+        return path
+
+    def close(self) -> None:
+        """Release the renderer and drop an unsaved video."""
+        if self._writer is not None:
+            self._writer.__exit__(None, None, None)
+            self._writer = None
+        self._cleanup()
+        self.renderer.close()
+
+    def __enter__(self) -> "VideoRecorder":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _ensure_writer(self):
+        if self._writer is None:
+            import mediapy
+
+            ffmpeg_ready()
+            self._tmpdir = tempfile.mkdtemp(prefix="quadgsl_video_")
+            self._tmp_file = Path(self._tmpdir) / "video.mp4"
+            self._writer = mediapy.VideoWriter(self._tmp_file, shape=(self.height, self.width), fps=self.fps)
+            self._writer.__enter__()
+        return self._writer
+
+    def _cleanup(self) -> None:
+        if self._tmpdir is not None:
+            shutil.rmtree(self._tmpdir, ignore_errors=True)
+            self._tmpdir = None
