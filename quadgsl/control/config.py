@@ -144,12 +144,13 @@ class RaibertConfig(_Section):
         0.05, 0.0, 1.0,
         "time constant of the first-order low-pass on the measured body velocity (s)")
     speed_gain_ki: float = param(
-        0.0, 0.0, 5.0,
-        "integral gain (1/s) on the speed error added to the stance speed, which compensates "
-        "slip (0 = off: pure Raibert)")
-    speed_gain_limit: float = param(
-        0.3, 0.0, 1.0,
-        "limit of that integral correction as a fraction of the command")
+        2.0, 0.0, 20.0,
+        "integral gain (1/s) of the speed error (command − filtered estimate) added to the stance "
+        "speed: compensates the systematic slip/push of the servo legs (0 = pure Raibert)")
+    speed_correction_limit: float = param(
+        0.15, 0.0, 0.5, "limit of that integral correction on vx and vy (m/s)")
+    yaw_correction_limit: float = param(
+        0.4, 0.0, 2.0, "limit of that integral correction on the yaw rate (rad/s)")
 
 
 @dataclass(frozen=True)

@@ -151,7 +151,7 @@ class Controller:
         # optional integral speed correction against slip (applied to the stance speed)
         if rb.speed_gain_ki > 0.0:
             for j, cj in enumerate((vx, vy, wz)):
-                lim = rb.speed_gain_limit * abs(cj)
+                lim = rb.yaw_correction_limit if j == 2 else rb.speed_correction_limit
                 v = self.speed_i[j] + rb.speed_gain_ki * (cj - vf[j]) * dt
                 self.speed_i[j] = lim if v > lim else (-lim if v < -lim else v)
         si = self.speed_i

@@ -1,0 +1,421 @@
+"""The walking loop: the three-layer controller on the MuJoCo world, with logs and metrics.
+
+* :class:`Walker` — the low-level stepping API: ``step(command)`` runs ONE control period (the
+  controller once, then ``config.dt / timestep`` raw ``mujoco.mj_step`` calls; 100 Hz control over
+  2 ms physics = 5 substeps by default) and appends one row to the log. Used by ``run_walk`` and by
+  the end-to-end mission (it drives the robot cell to cell).
+* :func:`run_walk` — one walk with a constant body-frame command; returns a :class:`WalkResult`
+  (metrics of ``quadgsl walk --json`` + the per-control-step logs).
+
+State estimation (documented stand-ins): roll/pitch from the ``imu_quat`` sensor (ZYX Euler), body
+rates from ``imu_gyro``, and the body-frame linear velocity from the ``trunk_vel`` velocimeter,
+i.e. the simulator's own free-body velocity standing in for the robot's visual odometry.
+
+Logs (one row per control period, arrays of shape ``(N,)``): ``t`` (s), ``x, y, z`` (trunk centre,
+world, m), ``yaw, roll, pitch`` (rad), ``vx, vy`` (trunk frame, m/s), ``wz`` (rad/s),
+``power`` (W: ``Σ |actuator force × joint velocity|`` over the 12 servos, sampled once per control
+period) and ``slip`` (m/s: mean horizontal speed of the feet in contact, from their positions one
+control period apart; NaN when no foot stays in contact).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from quadgsl import QuadgslError
+from quadgsl.control.config import ControllerConfig
+from quadgsl.control.controller import Controller, RobotState, check_command
+
+__all__ = ["WalkParams", "Walker", "WalkResult", "run_walk", "make_terrain", "LOG_FIELDS"]
+
+LOG_FIELDS = ("t", "x", "y", "z", "yaw", "roll", "pitch", "vx", "vy", "wz", "power", "slip")
+_COL = {n: i for i, n in enumerate(LOG_FIELDS)}
+
+
+@dataclass(frozen=True)
+class WalkParams:
+    """Fall detection, metrics and map sizing of a walk."""
+
+    #: Trunk centre height above the ground below it under which the robot has fallen (m); the
+    #: standing height is 0.19 m and the belly (trunk bottom) would touch at ~0.035 m.
+    fall_height: float = 0.08
+    #: Trunk tilt (angle between trunk z and world z) beyond which the robot has fallen (deg).
+    fall_tilt_deg: float = 60.0
+    #: Metrics ignore this initial start-up (s): command ramp and gait transient.
+    startup_s: float = 2.0
+    #: Checks (fall, divergence, MuJoCo warnings) every this many control periods (0.1 s at 100 Hz).
+    check_every: int = 10
+    #: Smallest map side (m) for run_walk's generated terrains.
+    min_map_size: float = 6.0
+    #: Margin (m) kept between the expected path and the map edge.
+    map_margin: float = 2.0
+    #: Largest generated map side (m): bounds the heightfield size.
+    max_map_size: float = 30.0
+    #: Uniform noise (±) on the start yaw (rad) and on the start position (m), drawn from the seed,
+    #: so that seeds differ on flat ground too.
+    start_yaw_noise: float = 0.1
+    start_xy_noise: float = 0.1
+    #: Distance below which cost of transport is not reported (m): turning on the spot.
+    min_cot_distance: float = 0.2
+    #: Video frame rate (fps) and size (px).
+    video_fps: float = 30.0
+    video_size: tuple[int, int] = (640, 480)
+
+
+class _Log:
+    """A growable float table with the columns ``LOG_FIELDS``."""
+
+    def __init__(self, capacity: int = 1024):
+        self.buf = np.empty((max(16, capacity), len(LOG_FIELDS)))
+        self.n = 0
+
+    def row(self) -> np.ndarray:
+        if self.n == len(self.buf):
+            self.buf = np.concatenate([self.buf, np.empty_like(self.buf)])
+        r = self.buf[self.n]
+        self.n += 1
+        return r
+
+    def column(self, name: str) -> np.ndarray:
+        return self.buf[: self.n, _COL[name]]
+
+    def as_dict(self) -> dict[str, np.ndarray]:
+        return {n: self.buf[: self.n, i].copy() for i, n in enumerate(LOG_FIELDS)}
+
+
+class Walker:
+    """The controller driving ``world`` one control period at a time (module docstring).
+
+    ``step(command)``: ``command = (vx, vy, wz)`` in the trunk frame (m/s, m/s, rad/s), checked
+    against the gait's limits. Raises QuadgslError when the simulation diverges (NaN state or a
+    MuJoCo warning counter rising). ``fallen`` is set once the robot falls (it keeps stepping).
+    """
+
+    def __init__(self, world, config: ControllerConfig | None = None, body_control: bool = True,
+                 params: WalkParams = WalkParams(), log_capacity: int = 1024):
+        import mujoco
+
+        self._mj_step = mujoco.mj_step
+        self.world = world
+        self.model, self.data = world.model, world.data
+        self.config = config or ControllerConfig()
+        self.params = params
+        self.controller = Controller(self.config, world.params, body_control=body_control)
+        self.dt = float(self.config.dt)
+        self.substeps = int(round(self.dt / world.timestep))
+        if self.substeps < 1 or abs(self.substeps * world.timestep - self.dt) > 1e-9:
+            raise QuadgslError(
+                f"controller period {self.dt} s (loop.rate_hz={self.config.loop.rate_hz}) must be a "
+                f"whole multiple of the physics step {world.timestep} s")
+        self.state = RobotState(gyro=world.sensor("imu_gyro"), velocity=world.sensor("trunk_vel"))
+        self._quat = world.sensor("imu_quat")
+        m = self.model
+        self._act = _as_slice(world.actuator_ids)
+        self._dof = _as_slice(world.joint_qvel_adr)
+        self._feet = world.foot_site_ids
+        self._touch = np.array([m.sensor_adr[world._id(mujoco.mjtObj.mjOBJ_SENSOR, f"{leg}_contact")]
+                                for leg in ("FL", "FR", "RL", "RR")])
+        self._body = world.trunk_body_id
+        self._cos_fall = math.cos(math.radians(params.fall_tilt_deg))
+        self.log = _Log(log_capacity)
+        self._warn0 = 0
+        self.reset_log()
+
+    # ------------------------------------------------------------------ lifecycle
+    def reset(self, pose: Sequence[float] | None = None) -> None:
+        """Reset the world (``World.reset(pose)``), the controller and the log."""
+        self.world.reset(pose)
+        self.controller.reset()
+        self.reset_log()
+
+    def reset_log(self) -> None:
+        self.t = 0.0
+        self.steps = 0
+        self.fallen = False
+        self.log.n = 0
+        self._feet_prev = self.data.site_xpos[self._feet, :2].copy()
+        self._contact_prev = self.data.sensordata[self._touch] > 0
+        self._warn0 = self._warnings()
+
+    def _warnings(self) -> int:
+        return int(sum(w.number for w in self.data.warning))
+
+    # ------------------------------------------------------------------ one control period
+    def step(self, command) -> None:
+        """One control period with the body-frame command ``(vx, vy, wz)``."""
+        cmd = check_command(command, self.config)
+        self._step(cmd)
+
+    def _step(self, cmd: tuple[float, float, float]) -> None:
+        d = self.data
+        st = self.state
+        qw, qx, qy, qz = self._quat
+        st.roll = roll = math.atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
+        sp = 2.0 * (qw * qy - qz * qx)
+        st.pitch = pitch = math.asin(1.0 if sp > 1.0 else (-1.0 if sp < -1.0 else sp))
+        if roll != roll or pitch != pitch:
+            raise QuadgslError(f"simulation diverged at t={self.t:.3f} s: NaN in the trunk orientation")
+        q = self.controller.step(self.t, st, cmd)
+        d.ctrl[self._act] = q
+        m, step = self.model, self._mj_step
+        for _ in range(self.substeps):
+            step(m, d)
+        self.t += self.dt
+        self.steps += 1
+        # log
+        r = self.log.row()
+        pos = d.xpos[self._body]
+        vel, gyro = st.velocity, st.gyro
+        power = float(np.abs(d.actuator_force[self._act] * d.qvel[self._dof]).sum())
+        feet = d.site_xpos[self._feet, :2]
+        contact = d.sensordata[self._touch] > 0
+        both = contact & self._contact_prev
+        if both.any():
+            dxy = feet[both] - self._feet_prev[both]
+            slip = float(np.sqrt((dxy * dxy).sum(axis=1)).mean()) / self.dt
+        else:
+            slip = math.nan
+        self._feet_prev[:] = feet
+        self._contact_prev = contact
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        r[:] = (self.t, pos[0], pos[1], pos[2], yaw, roll, pitch, vel[0], vel[1], gyro[2], power, slip)
+        if self.steps % self.params.check_every == 0:
+            self.check()
+
+    def check(self) -> None:
+        """Divergence and fall checks (called every ``check_every`` periods by :meth:`step`)."""
+        d = self.data
+        if not np.all(np.isfinite(d.qpos)) or not np.all(np.isfinite(d.qvel)):
+            raise QuadgslError(f"simulation diverged at t={self.t:.3f} s: NaN/inf in the state")
+        w = self._warnings()
+        if w > self._warn0:
+            names = [mujoco_warning_name(i) for i, s in enumerate(d.warning) if s.number > 0]
+            raise QuadgslError(f"simulation diverged at t={self.t:.3f} s: MuJoCo warning(s) "
+                               f"{', '.join(names)}")
+        pos = d.xpos[self._body]
+        zz = d.xmat[self._body][8]
+        ground = float(self.world.terrain.ground_height(pos[0], pos[1]))
+        if pos[2] - ground < self.params.fall_height or zz < self._cos_fall:
+            self.fallen = True
+
+    # ------------------------------------------------------------------ summaries
+    def metrics(self, command, startup_s: float | None = None, wall_seconds: float | None = None) -> dict[str, Any]:
+        """Metrics over the logged run (module docstring of :class:`WalkResult`)."""
+        return _metrics(self, command, self.params.startup_s if startup_s is None else startup_s,
+                        wall_seconds)
+
+
+def mujoco_warning_name(i: int) -> str:
+    import mujoco
+
+    try:
+        return mujoco.mjtWarning(i).name
+    except ValueError:  # pragma: no cover
+        return f"warning {i}"
+
+
+def _as_slice(idx: np.ndarray):
+    """A slice when the indices are contiguous (no fancy-index copy in the hot loop)."""
+    idx = np.asarray(idx)
+    if len(idx) and np.all(np.diff(idx) == 1):
+        return slice(int(idx[0]), int(idx[-1]) + 1)
+    return idx
+
+
+@dataclass
+class WalkResult:
+    """A walk's metrics (``metrics``: the JSON of ``quadgsl walk --json``) and per-step ``logs``
+    (``{name: (N,)}`` for ``LOG_FIELDS``).
+
+    Metrics: ``terrain``, ``seed``, ``body_control``, ``sim_seconds``, ``wall_seconds``,
+    ``realtime_factor`` (sim/wall, including world build), ``commanded [vx, vy, wz]``,
+    ``achieved [vx, vy, wz]`` (trunk frame, mean after ``startup_s``), ``speed_ratio`` (achieved
+    projected on the command / |command|², yaw weighted by the hip radius; 1 = perfect),
+    ``tracking_error`` (|achieved − commanded| / |commanded|, same weighting; absolute when the
+    command is zero), ``roll_rms_deg``, ``pitch_rms_deg``, ``tilt_rms_deg`` (sqrt of the sum of the
+    two mean squares), ``fell``, ``fall_time`` (s or None), ``distance_m`` (trunk path length in the
+    horizontal plane, sampled at 10 Hz), ``displacement_m`` (net, start to end), ``mech_power_w``
+    (mean of Σ|τ·ω|), ``cost_of_transport`` (energy / (m g distance), None below 0.2 m),
+    ``foot_slip`` (mean slip speed of contact feet, m/s), ``controller_hz``, ``physics_dt``.
+    """
+
+    metrics: dict[str, Any]
+    logs: dict[str, np.ndarray] = field(repr=False)
+
+    def __getitem__(self, key: str) -> Any:
+        return self.metrics[key]
+
+
+#: Radius (m) converting a yaw rate into a tangential speed when comparing commands: the hips'
+#: distance from the trunk centre (hypot(0.12, 0.11)).
+_YAW_RADIUS = 0.163
+
+
+def _metrics(walker: Walker, command, startup_s: float, wall_seconds: float | None) -> dict[str, Any]:
+    log = walker.log
+    t = log.column("t")
+    c = np.asarray(command, dtype=float)
+    sel = t > startup_s
+    if not sel.any():
+        sel = np.ones_like(t, dtype=bool)
+    if len(t) == 0:
+        raise QuadgslError("no control steps were run")
+    ach = np.array([log.column(n)[sel].mean() for n in ("vx", "vy", "wz")])
+    wgt = np.array([1.0, 1.0, _YAW_RADIUS])
+    cw, aw = c * wgt, ach * wgt
+    cn = float(np.dot(cw, cw))
+    if cn > 0:
+        ratio = float(np.dot(aw, cw) / cn)
+        err = float(np.linalg.norm(aw - cw) / math.sqrt(cn))
+    else:
+        ratio, err = None, float(np.linalg.norm(aw - cw))
+    roll, pitch = log.column("roll")[sel], log.column("pitch")[sel]
+    r_ms, p_ms = float(np.mean(roll**2)), float(np.mean(pitch**2))
+    x, y = log.column("x"), log.column("y")
+    stride = max(1, int(round(0.1 / walker.dt)))
+    xs, ys = x[sel][::stride], y[sel][::stride]
+    dist = float(np.hypot(np.diff(xs), np.diff(ys)).sum()) if len(xs) > 1 else 0.0
+    power = float(log.column("power")[sel].mean())
+    dur = float(t[sel][-1] - t[sel][0]) if sel.sum() > 1 else 0.0
+    mass = float(walker.world.params.total_mass)
+    cot = power * dur / (mass * 9.81 * dist) if dist >= walker.params.min_cot_distance else None
+    slip = log.column("slip")[sel]
+    slip = float(np.nanmean(slip)) if np.isfinite(slip).any() else None
+    fall_time = None
+    if walker.fallen:
+        fall_time = float(t[-1])
+    sim_s = float(t[-1])
+    return {
+        "sim_seconds": sim_s,
+        "wall_seconds": wall_seconds,
+        "realtime_factor": (sim_s / wall_seconds) if wall_seconds else None,
+        "commanded": c.tolist(),
+        "achieved": ach.tolist(),
+        "speed_ratio": ratio,
+        "tracking_error": err,
+        "roll_rms_deg": math.degrees(math.sqrt(r_ms)),
+        "pitch_rms_deg": math.degrees(math.sqrt(p_ms)),
+        "tilt_rms_deg": math.degrees(math.sqrt(r_ms + p_ms)),
+        "fell": bool(walker.fallen),
+        "fall_time": fall_time,
+        "distance_m": dist,
+        "displacement_m": float(math.hypot(x[-1] - x[0], y[-1] - y[0])),
+        "mech_power_w": power,
+        "cost_of_transport": cot,
+        "foot_slip": slip,
+        "controller_hz": 1.0 / walker.dt,
+        "physics_dt": float(walker.world.timestep),
+        "startup_s": startup_s,
+    }
+
+
+def make_terrain(terrain: Any, command, seconds: float, seed: int, params: WalkParams = WalkParams()):
+    """A ``TerrainSpec`` for ``terrain``: a TerrainSpec is returned unchanged; ``"flat"`` or
+    ``"rough"`` gives a square map (side from the expected path length, within
+    ``[min_map_size, max_map_size]``) with the rough bumps drawn from ``seed``."""
+    from quadgsl.terrain.spec import TerrainSpec
+
+    if isinstance(terrain, TerrainSpec):
+        return terrain
+    if terrain not in ("flat", "rough"):
+        raise QuadgslError(f"unknown terrain {terrain!r}; choose flat or rough")
+    vx, vy, _ = command
+    path = math.hypot(vx, vy) * seconds
+    side = min(max(params.min_map_size, path + 2 * params.map_margin), params.max_map_size)
+    side = float(math.ceil(side))
+    return TerrainSpec(size=(side, side), kind=terrain, seed=int(seed))
+
+
+def _start_pose(spec, command, seconds: float, rng: np.random.Generator, params: WalkParams):
+    """Start so that the expected straight path is centred on the map; seed-dependent jitter."""
+    lx, ly = spec.size
+    vx, vy, _ = command
+    yaw = float(rng.uniform(-params.start_yaw_noise, params.start_yaw_noise))
+    dx, dy = vx * seconds, vy * seconds
+    wx, wy = math.cos(yaw) * dx - math.sin(yaw) * dy, math.sin(yaw) * dx + math.cos(yaw) * dy
+    jx, jy = rng.uniform(-params.start_xy_noise, params.start_xy_noise, 2)
+    x = float(np.clip(lx / 2 - wx / 2 + jx, 0.5, lx - 0.5))
+    y = float(np.clip(ly / 2 - wy / 2 + jy, 0.5, ly - 0.5))
+    return x, y, yaw
+
+
+def run_walk(
+    terrain: Any = "flat",
+    command: Sequence[float] = (0.2, 0.0, 0.0),
+    seconds: float = 10.0,
+    seed: int = 0,
+    config: ControllerConfig | None = None,
+    body_control: bool = True,
+    video: str | Path | None = None,
+    params: WalkParams = WalkParams(),
+    progress: bool = False,
+    stop_on_fall: bool = True,
+) -> WalkResult:
+    """Walk for ``seconds`` of simulated time with the constant trunk-frame ``command (vx, vy, wz)``
+    on ``terrain`` (``"flat"``, ``"rough"`` or a TerrainSpec); ``seed`` draws the rough bumps and
+    the start jitter (same seed → same result). ``config``: controller parameters
+    (``ControllerConfig().with_values({...})``); ``body_control=False`` disables the body PID;
+    ``video``: an .mp4 path. Stops early when the robot falls (``stop_on_fall``). Raises
+    QuadgslError for bad input or a diverged simulation."""
+    from quadgsl.robot.world import build_world
+
+    wall0 = time.perf_counter()
+    config = config or ControllerConfig()
+    if not isinstance(config, ControllerConfig):
+        raise QuadgslError(f"config must be a ControllerConfig, got {type(config).__name__}")
+    cmd = check_command(command, config)
+    try:
+        seconds = float(seconds)
+    except (TypeError, ValueError):
+        raise QuadgslError(f"seconds must be a number, got {seconds!r}") from None
+    if not (seconds > 0 and math.isfinite(seconds)):
+        raise QuadgslError(f"seconds must be positive, got {seconds}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise QuadgslError(f"seed must be a non-negative integer, got {seed!r}")
+    rng = np.random.default_rng(int(seed))
+    spec = make_terrain(terrain, cmd, seconds, int(seed), params)
+    pose = _start_pose(spec, cmd, seconds, rng, params)
+    world = build_world(spec, start=pose)
+    n = int(round(seconds / config.dt))
+    walker = Walker(world, config, body_control=body_control, params=params, log_capacity=n + 1)
+    recorder = None
+    if video:
+        from quadgsl.sim.render import VideoRecorder
+
+        recorder = VideoRecorder(world, *params.video_size, fps=params.video_fps)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n, desc="walk", unit="step", leave=False, mininterval=0.5)
+    try:
+        if recorder is not None:
+            recorder.maybe_capture(0.0)
+        for k in range(n):
+            walker._step(cmd)
+            if recorder is not None:
+                recorder.maybe_capture(walker.t)
+            if bar is not None and k % 50 == 49:
+                bar.update(50)
+            if walker.fallen and stop_on_fall:
+                break
+        walker.check()
+        if recorder is not None:
+            recorder.save(video)
+    finally:
+        if bar is not None:
+            bar.close()
+        if recorder is not None:
+            recorder.close()
+    wall = time.perf_counter() - wall0
+    metrics = walker.metrics(cmd, wall_seconds=wall)
+    terrain_name = spec.kind if not isinstance(terrain, str) else terrain
+    metrics = {"terrain": terrain_name, "seed": int(seed), "body_control": bool(body_control),
+               "video": str(video) if video else None, **metrics}
+    return WalkResult(metrics=metrics, logs=walker.log.as_dict())
