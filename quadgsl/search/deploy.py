@@ -1,0 +1,103 @@
+"""Deployment observation builder: sparse measurement records → the policy's window.
+
+On a robot the measurements arrive as ``(position (x, y) m, time s, concentration ppm, wind
+(wx, wy) m/s)`` records at arbitrary places of a map of any size. They are appended to a growing
+buffer; at each decision :meth:`ObservationBuilder.build` rasterises the records that fall in the
+robot-centred window onto the navigation grid (newest record per cell wins; visits count the
+records flagged ``visit=True``, one per arrival in a cell) and crops the obstacle layer from the
+known occupancy grid (outside the map = obstacle). For the same history it equals the grid
+environment's observation (tested).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from quadgsl import QuadgslError
+from quadgsl.search.maps import HEADING_STEPS
+from quadgsl.search.obs import CH_CONC, CH_OBSTACLE, CH_VISITS, CH_WIND_X, CH_WIND_Y, N_CHANNELS, ObsConfig
+
+
+class ObservationBuilder:
+    """``ObservationBuilder(occupancy (ny, nx) bool, cell m, obs_cfg)``; world frame x east, y north,
+    origin at the map's south-west corner."""
+
+    _FIELDS = ("x", "y", "t", "c", "wx", "wy", "visit")
+
+    def __init__(self, occupancy: np.ndarray, cell: float = 0.5, obs_cfg: ObsConfig = ObsConfig()):
+        occ = np.asarray(occupancy, dtype=bool)
+        if occ.ndim != 2 or occ.size == 0:
+            raise QuadgslError(f"occupancy must be a non-empty 2-D grid, got shape {occ.shape}")
+        self.occupancy, self.cell, self.cfg = occ, float(cell), obs_cfg
+        self._buf = np.zeros((64, len(self._FIELDS)), dtype=np.float64)
+        self.n = 0
+
+    def __len__(self) -> int:
+        return self.n
+
+    def add(self, position, t: float, concentration: float, wind, visit: bool = True) -> None:
+        """Append one record (amortised O(1): the buffer doubles when full)."""
+        if self.n == len(self._buf):
+            self._buf = np.concatenate([self._buf, np.zeros_like(self._buf)])
+        w = np.asarray(wind, dtype=float).ravel()
+        self._buf[self.n] = (position[0], position[1], t, concentration, w[0], w[1], 1.0 if visit else 0.0)
+        self.n += 1
+
+    @property
+    def records(self) -> np.ndarray:
+        """``(n, 7)`` records ``[x, y, t, concentration, wx, wy, visit]`` in insertion order."""
+        return self._buf[: self.n]
+
+    def cell_of(self, position) -> tuple[int, int]:
+        """``(iy, ix)`` of a world position (may lie outside the map)."""
+        return int(np.floor(position[1] / self.cell)), int(np.floor(position[0] / self.cell))
+
+    def free_headings(self, position) -> np.ndarray:
+        """``(8,)`` bool: headings whose next cell is inside the map and free."""
+        iy, ix = self.cell_of(position)
+        ny, nx = self.occupancy.shape
+        n = np.array([iy, ix])[None, :] + HEADING_STEPS[:, ::-1]
+        inside = (n[:, 0] >= 0) & (n[:, 0] < ny) & (n[:, 1] >= 0) & (n[:, 1] < nx)
+        ok = inside.copy()
+        ok[inside] = ~self.occupancy[n[inside, 0], n[inside, 1]]
+        return ok
+
+    def build(self, position) -> np.ndarray:
+        """The ``(5, N, N)`` float32 window centred on the cell of ``position``."""
+        cfg = self.cfg
+        N, r = cfg.window, cfg.radius
+        cy, cx = self.cell_of(position)
+        ny, nx = self.occupancy.shape
+        obs = np.zeros((N_CHANNELS, N, N), dtype=np.float32)
+        rows = cy - r + np.arange(N)
+        cols = cx - r + np.arange(N)
+        rin = (rows >= 0) & (rows < ny)
+        cin = (cols >= 0) & (cols < nx)
+        obst = np.ones((N, N), dtype=np.float32)
+        obst[np.ix_(rin, cin)] = self.occupancy[np.ix_(rows[rin], cols[cin])]
+        obs[CH_OBSTACLE] = obst
+        if self.n == 0:
+            return obs
+        rec = self.records
+        iy = np.floor(rec[:, 1] / self.cell).astype(np.int64) - (cy - r)
+        ix = np.floor(rec[:, 0] / self.cell).astype(np.int64) - (cx - r)
+        keep = (iy >= 0) & (iy < N) & (ix >= 0) & (ix < N)
+        # inside the map only (a record outside the map has no cell)
+        keep &= (iy + cy - r >= 0) & (iy + cy - r < ny) & (ix + cx - r >= 0) & (ix + cx - r < nx)
+        if not keep.any():
+            return obs
+        sel = np.flatnonzero(keep)
+        flat = iy[sel] * N + ix[sel]
+        visits = np.bincount(flat, weights=rec[sel, 6], minlength=N * N).reshape(N, N)
+        obs[CH_VISITS] = cfg.visits_value(visits)
+        # newest per cell: order by (time, insertion), keep the last of each cell
+        order = np.lexsort((sel, rec[sel, 2]))
+        f_ord = flat[order][::-1]
+        _, first = np.unique(f_ord, return_index=True)
+        newest = sel[order][::-1][first]
+        cells = flat[order][::-1][first]
+        oy, ox = cells // N, cells % N
+        obs[CH_CONC, oy, ox] = cfg.conc_value(rec[newest, 3].astype(np.float32))
+        obs[CH_WIND_X, oy, ox] = cfg.wind_value(rec[newest, 4].astype(np.float32))
+        obs[CH_WIND_Y, oy, ox] = cfg.wind_value(rec[newest, 5].astype(np.float32))
+        return obs

@@ -1,0 +1,318 @@
+"""The batched grid environment: B gas-source searches stepped at once with array operations.
+
+Each environment holds one of the scenario maps (all padded to one square ``S × S`` grid whose
+extra cells count as obstacles, i.e. "outside the map"), seen through one of the 8 dihedral
+transforms (``maps.DIHEDRAL``; the wind vectors are rotated with the grid). A step moves the
+robot one cell along a heading (0 = east, counter-clockwise in 45° steps, in the transformed
+frame) and measures concentration and wind at the new cell from the field frame at the current
+time. Time advances by the travel time: ``cell / speed`` orthogonally, ``√2`` times that
+diagonally (0.5 m at 0.2 m/s → 2.5 s / 3.54 s). Field time = a random start time in the
+stationary part of the field + the episode time, looped as described in ``maps``.
+
+Episode end: success when the robot is in the source cell or one of its 8 neighbours; collision
+when the chosen move would enter a blocked cell or leave the map (the robot does not move); or
+truncation after ``max_steps``. Reward per step: ``step`` + ``revisit · min(P − 1, revisit_cap)``
+(P = visits of the new cell, counting this one), ``success`` on reaching the goal, ``collision``
+(instead of the others) on a collision. Finished environments reset in the same call
+(``autoreset``): the returned observation is then the first one of the new episode and ``info``
+holds the finished episode's figures.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+
+from quadgsl import QuadgslError
+from quadgsl.search.maps import DIHEDRAL, HEADING_STEPS, GridMaps
+from quadgsl.search.obs import CH_CONC, CH_OBSTACLE, CH_VISITS, CH_WIND_X, CH_WIND_Y, N_CHANNELS, ObsConfig
+
+N_ACTIONS = 8
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Grid-environment constants (see the module docstring for how they are used)."""
+
+    #: walking speed (m/s): the servo quadruped's comfortable trot.
+    speed: float = 0.2
+    #: step limit of an episode: the paper's 450.
+    max_steps: int = 450
+    #: reward on reaching the source cell or a neighbour: the only positive reward.
+    success: float = 1.0
+    #: reward of a move into an obstacle / off the map (ends the episode): as bad as success is good.
+    collision: float = -1.0
+    #: reward of every move: a small cost so that short searches score higher.
+    step: float = -0.01
+    #: reward per earlier visit of the new cell: discourages circling (the paper's P_t penalty).
+    revisit: float = -0.01
+    #: the revisit penalty stops growing after this many earlier visits (bounded reward scale).
+    revisit_cap: int = 3
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "EnvConfig":
+        return cls(**{k: v for k, v in d.items() if k in cls.__dataclass_fields__})
+
+
+class MapStack:
+    """The maps of a batch padded to one square ``S × S`` grid (extra cells blocked), plus their
+    8 transformed occupancy grids and observation templates (built once)."""
+
+    def __init__(self, maps: list[GridMaps], obs: ObsConfig, size: int | None = None):
+        if not maps:
+            raise QuadgslError("no scenario maps given")
+        cells = {m.cell for m in maps}
+        if len(cells) != 1:
+            raise QuadgslError(f"maps of different cell sizes in one batch: {sorted(cells)}")
+        self.maps = list(maps)
+        self.cell = cells.pop()
+        s = max(max(m.shape) for m in maps)
+        self.S = s = max(s, size or 0)
+        r = obs.radius
+        M = len(maps)
+        T = max(len(m.times) for m in maps)
+        self.occ = np.ones((M, s, s), dtype=bool)
+        self.conc = np.zeros((M, T, s, s), dtype=np.float32)
+        self.wind = np.zeros((M, T, s, s, 2), dtype=np.float32)
+        self.t0 = np.zeros(M)
+        self.dt = np.zeros(M)
+        self.loop_first = np.zeros(M, dtype=np.int64)
+        self.loop_count = np.zeros(M, dtype=np.int64)
+        self.n_frames = np.zeros(M, dtype=np.int64)
+        self.source = np.zeros((M, 2), dtype=np.int64)
+        starts = [m.free_starts() for m in maps]
+        self.n_starts = np.array([len(st) for st in starts], dtype=np.int64)
+        if (self.n_starts == 0).any():
+            bad = maps[int(np.argmin(self.n_starts))].name
+            raise QuadgslError(f"scenario {bad}: no free start cell can reach the source")
+        self.starts = np.zeros((M, self.n_starts.max(), 2), dtype=np.int64)
+        for i, m in enumerate(maps):
+            ny, nx = m.shape
+            self.occ[i, :ny, :nx] = m.occupancy
+            nt = len(m.times)
+            self.conc[i, :nt, :ny, :nx] = m.concentration
+            self.wind[i, :nt, :ny, :nx] = m.wind
+            self.t0[i], self.dt[i], self.n_frames[i] = m.times[0], m.frame_dt, nt
+            self.loop_first[i], self.loop_count[i] = m.loop_frames
+            self.source[i] = m.source_cell
+            self.starts[i, : len(starts[i])] = starts[i]
+        # transformed occupancy (M, 8, S, S) and the obstacle channel templates with the border
+        from quadgsl.search.maps import transform_grid
+
+        self.occ_tf = np.stack([np.stack([transform_grid(o, k) for k in range(8)]) for o in self.occ])
+        self.obstacle_tpl = np.ones((M, 8, s + 2 * r, s + 2 * r), dtype=np.float32)
+        self.obstacle_tpl[:, :, r : r + s, r : r + s] = self.occ_tf
+
+    def frame(self, m: np.ndarray, t_field: np.ndarray) -> np.ndarray:
+        """Frame index per env for field times ``t_field (B,)`` s, looping past the end."""
+        idx = np.floor((t_field - self.t0[m]) / self.dt[m] + 1e-9).astype(np.int64)
+        first, count, n = self.loop_first[m], self.loop_count[m], self.n_frames[m]
+        idx = np.where(idx >= n, first + (idx - first) % count, idx)
+        return np.clip(idx, 0, n - 1)
+
+
+class GridEnv:
+    """B grid environments stepped together. Arrays are ``(B, ...)``; cells ``(iy, ix)`` are in
+    each environment's transformed ``S × S`` frame."""
+
+    def __init__(
+        self,
+        maps: list[GridMaps] | MapStack,
+        num_envs: int,
+        rng: np.random.Generator,
+        config: EnvConfig = EnvConfig(),
+        obs_config: ObsConfig = ObsConfig(),
+        transforms: bool = True,
+        autoreset: bool = True,
+    ):
+        self.cfg = config
+        self.obs_cfg = obs_config
+        self.stack = maps if isinstance(maps, MapStack) else MapStack(list(maps), obs_config)
+        self.B = int(num_envs)
+        self.rng = rng
+        self.transforms = transforms
+        self.autoreset = autoreset
+        s, r, B = self.stack.S, obs_config.radius, self.B
+        self.r = r
+        cell = self.stack.cell
+        self.move_dt = np.array(
+            [cell / config.speed * (math.sqrt(2) if dx and dy else 1.0) for dx, dy in HEADING_STEPS]
+        )
+        self.move_len = np.array([math.sqrt(2) if dx and dy else 1.0 for dx, dy in HEADING_STEPS])
+        self.planes = np.zeros((B, N_CHANNELS, s + 2 * r, s + 2 * r), dtype=np.float32)
+        self.count = np.zeros((B, s, s), dtype=np.int16)
+        self.map_id = np.zeros(B, dtype=np.int64)
+        self.tf = np.zeros(B, dtype=np.int64)
+        self.pos = np.zeros((B, 2), dtype=np.int64)
+        self.start = np.zeros((B, 2), dtype=np.int64)
+        self.src = np.zeros((B, 2), dtype=np.int64)
+        self.t = np.zeros(B)
+        self.t_start = np.zeros(B)
+        self.steps = np.zeros(B, dtype=np.int64)
+        self.path = np.zeros(B)
+        self.ret = np.zeros(B)
+        self.last_conc = np.zeros(B, dtype=np.float32)
+        self.last_wind = np.zeros((B, 2), dtype=np.float32)
+        self._ar = np.arange(B)
+        self._window_view = sliding_window_view(self.planes, (obs_config.window, obs_config.window), axis=(2, 3))
+
+    # ----------------------------------------------------------------------------- state I/O
+    STATE_KEYS = ("planes", "count", "map_id", "tf", "pos", "start", "src", "t", "t_start", "steps", "path", "ret",
+                  "last_conc", "last_wind")
+
+    def get_state(self) -> dict:
+        """All per-env arrays (copies), for checkpoints."""
+        return {k: getattr(self, k).copy() for k in self.STATE_KEYS}
+
+    def set_state(self, state: dict) -> None:
+        for k in self.STATE_KEYS:
+            getattr(self, k)[...] = np.asarray(state[k])
+
+    # ----------------------------------------------------------------------------- geometry
+    def _to_original(self, cells: np.ndarray, tf: np.ndarray) -> np.ndarray:
+        """Transformed cells ``(n, 2)`` ``(iy, ix)`` → cells of the original map."""
+        s = self.stack.S
+        u = np.stack([cells[:, 1], cells[:, 0]], axis=1) * 2 - (s - 1)  # doubled (x, y) offsets
+        back = np.einsum("nji,nj->ni", DIHEDRAL[tf], u)  # M^T u
+        back = (back + (s - 1)) // 2
+        return np.stack([back[:, 1], back[:, 0]], axis=1)
+
+    def _to_transformed(self, cells: np.ndarray, tf: np.ndarray) -> np.ndarray:
+        s = self.stack.S
+        u = np.stack([cells[:, 1], cells[:, 0]], axis=1) * 2 - (s - 1)
+        fwd = np.einsum("nij,nj->ni", DIHEDRAL[tf], u)
+        fwd = (fwd + (s - 1)) // 2
+        return np.stack([fwd[:, 1], fwd[:, 0]], axis=1)
+
+    def _measure(self, idx: np.ndarray) -> None:
+        """Sample the fields at the current cells of envs ``idx`` and write the planes."""
+        m, tf = self.map_id[idx], self.tf[idx]
+        orig = self._to_original(self.pos[idx], tf)
+        f = self.stack.frame(m, self.t_start[idx] + self.t[idx])
+        c = self.stack.conc[m, f, orig[:, 0], orig[:, 1]]
+        w = self.stack.wind[m, f, orig[:, 0], orig[:, 1]]  # (n, 2) original frame
+        w = np.einsum("nij,nj->ni", DIHEDRAL[tf].astype(np.float32), w)
+        iy, ix = self.pos[idx, 0], self.pos[idx, 1]
+        self.count[idx, iy, ix] += 1
+        oc = self.obs_cfg
+        py, px = iy + self.r, ix + self.r
+        self.planes[idx, CH_VISITS, py, px] = oc.visits_value(self.count[idx, iy, ix])
+        self.planes[idx, CH_CONC, py, px] = oc.conc_value(c)
+        wv = oc.wind_value(w)
+        self.planes[idx, CH_WIND_X, py, px] = wv[:, 0]
+        self.planes[idx, CH_WIND_Y, py, px] = wv[:, 1]
+        self.last_conc[idx] = c
+        self.last_wind[idx] = w
+
+    # ----------------------------------------------------------------------------- reset / step
+    def reset_envs(self, idx, map_id, tf, start_orig, t_start) -> None:
+        """Start new episodes in envs ``idx`` on maps ``map_id`` seen through transforms ``tf``,
+        from original-map cells ``start_orig (n, 2)`` at field times ``t_start`` (s)."""
+        idx = np.asarray(idx, dtype=np.int64)
+        if idx.size == 0:
+            return
+        map_id = np.asarray(map_id, dtype=np.int64)
+        tf = np.asarray(tf, dtype=np.int64)
+        self.map_id[idx], self.tf[idx] = map_id, tf
+        start = self._to_transformed(np.asarray(start_orig, dtype=np.int64).reshape(-1, 2), tf)
+        self.pos[idx] = start
+        self.start[idx] = start
+        self.src[idx] = self._to_transformed(self.stack.source[map_id], tf)
+        self.t[idx] = 0.0
+        self.t_start[idx] = t_start
+        self.steps[idx] = 0
+        self.path[idx] = 0.0
+        self.ret[idx] = 0.0
+        self.count[idx] = 0
+        self.planes[idx] = 0.0
+        self.planes[idx, CH_OBSTACLE] = self.stack.obstacle_tpl[map_id, tf]
+        self._measure(idx)
+
+    def sample_episodes(self, n: int, map_weights: np.ndarray | None = None):
+        """Random ``(map_id, tf, start_orig, t_start)`` for ``n`` new episodes."""
+        st, rng = self.stack, self.rng
+        M = len(st.maps)
+        m = rng.choice(M, size=n, p=map_weights) if M > 1 else np.zeros(n, dtype=np.int64)
+        tf = rng.integers(0, 8, size=n) if self.transforms else np.zeros(n, dtype=np.int64)
+        k = np.floor(rng.random(n) * st.n_starts[m]).astype(np.int64)
+        start = st.starts[m, k]
+        first = st.t0[m] + st.loop_first[m] * st.dt[m]
+        span = st.loop_count[m] * st.dt[m]
+        t_start = first + rng.random(n) * span
+        return m, tf, start, t_start
+
+    def reset(self, idx=None) -> np.ndarray:
+        """Random new episodes in envs ``idx`` (all by default); returns the observations ``(B, 5, N, N)``."""
+        idx = self._ar if idx is None else np.asarray(idx, dtype=np.int64)
+        self.reset_envs(idx, *self.sample_episodes(len(idx)))
+        return self.observe()
+
+    def observe(self, idx=None) -> np.ndarray:
+        """Observation windows ``(B, 5, N, N)`` float32 (``(len(idx), ...)`` for a subset)."""
+        if idx is None:
+            return self._window_view[self._ar, :, self.pos[:, 0], self.pos[:, 1]]
+        idx = np.asarray(idx, dtype=np.int64)
+        return self._window_view[idx, :, self.pos[idx, 0], self.pos[idx, 1]]
+
+    def valid_actions(self) -> np.ndarray:
+        """``(B, 8)`` bool: the headings that do not collide."""
+        s = self.stack.S
+        new = self.pos[:, None, :] + HEADING_STEPS[None, :, ::-1]
+        inside = ((new >= 0) & (new < s)).all(axis=2)
+        ny, nx = np.clip(new[..., 0], 0, s - 1), np.clip(new[..., 1], 0, s - 1)
+        blocked = self.stack.occ_tf[self.map_id[:, None], self.tf[:, None], ny, nx]
+        return inside & ~blocked
+
+    def step(self, actions: np.ndarray, observe: bool = True):
+        """Move every env along ``actions (B,)`` (heading indices).
+
+        Returns ``(obs (B,5,N,N) | None, reward (B,), terminated (B,), truncated (B,), info)``;
+        ``info`` has ``success``, ``collision`` (B,) bool and, for the envs that finished,
+        ``done_idx``, ``episode_return``, ``episode_steps``, ``episode_path`` (cells),
+        ``episode_map``, ``episode_start`` (transformed cell), ``episode_tf``."""
+        cfg, st = self.cfg, self.stack
+        a = np.asarray(actions, dtype=np.int64)
+        if a.shape != (self.B,) or (a < 0).any() or (a >= N_ACTIONS).any():
+            raise QuadgslError(f"actions must be {self.B} heading indices in 0..7")
+        step = HEADING_STEPS[a]
+        new = self.pos + step[:, ::-1]
+        s = st.S
+        inside = ((new >= 0) & (new < s)).all(axis=1)
+        ny, nx = np.clip(new[:, 0], 0, s - 1), np.clip(new[:, 1], 0, s - 1)
+        collision = ~inside | st.occ_tf[self.map_id, self.tf, ny, nx]
+        moved = np.flatnonzero(~collision)
+        self.pos[moved] = new[moved]
+        self.t[moved] += self.move_dt[a[moved]]
+        self.path[moved] += self.move_len[a[moved]]
+        self._measure(moved)
+        visits = self.count[self._ar, self.pos[:, 0], self.pos[:, 1]].astype(np.float64)
+        success = ~collision & (np.abs(self.pos - self.src).max(axis=1) <= 1)
+        reward = cfg.step + cfg.revisit * np.minimum(visits - 1, cfg.revisit_cap)
+        reward = np.where(success, reward + cfg.success, reward)
+        reward = np.where(collision, cfg.collision, reward)
+        self.steps += 1
+        self.ret += reward
+        terminated = success | collision
+        truncated = ~terminated & (self.steps >= cfg.max_steps)
+        info = {"success": success, "collision": collision}
+        done = np.flatnonzero(terminated | truncated)
+        if done.size:
+            info.update(
+                done_idx=done,
+                episode_return=self.ret[done].copy(),
+                episode_steps=self.steps[done].copy(),
+                episode_path=self.path[done].copy(),
+                episode_map=self.map_id[done].copy(),
+                episode_start=self.start[done].copy(),
+                episode_tf=self.tf[done].copy(),
+            )
+            if self.autoreset:
+                self.reset_envs(done, *self.sample_episodes(done.size))
+        obs = self.observe() if observe else None
+        return obs, reward, terminated, truncated, info

@@ -1,0 +1,280 @@
+"""Navigation-grid maps of a plume field, and the 8 dihedral transforms of a square grid.
+
+A :class:`GridMaps` holds one scenario on the navigation grid (``(row, col) = (iy, ix)``, cell
+centres at ``((ix + 0.5) cell, (iy + 0.5) cell)``, world x east / y north):
+occupancy ``(ny, nx)`` bool, concentration ``(T, ny, nx)`` ppm and wind ``(T, ny, nx, 2)`` m/s at
+evenly spaced ``times (T,)`` s, and the source cell.
+
+Time beyond the field: episodes last longer than most fields (450 steps × 2.5–3.5 s), so the
+field time of an episode time ``t`` is ``t0 + t`` folded into the stationary part
+``[warmup_s, duration]``: ``warmup + (t − warmup) mod (duration − warmup)`` once past the end.
+Frames are taken at the nearest earlier frame (no interpolation: the env is about speed).
+
+Dihedral transforms act on cell offsets from the map centre ``(u, v) = (ix − c, iy − c)``
+(``c = (S − 1)/2`` on an ``S × S`` grid) and on wind vectors alike: ``p' = M_k p``, with
+``M_k = R^(k mod 4) · F^(k // 4)``, ``R`` the 90° counter-clockwise rotation and ``F`` the swap of
+x and y (the transpose). ``k = 0`` is the identity.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from quadgsl import QuadgslError
+from quadgsl.terrain.occupancy import DEFAULT_CELL, occupancy_grid
+
+_R = np.array([[0, -1], [1, 0]], dtype=np.int64)  # 90° CCW on (x, y)
+_F = np.array([[0, 1], [1, 0]], dtype=np.int64)  # swap x and y
+
+
+def dihedral_matrices() -> np.ndarray:
+    """The 8 integer matrices ``(8, 2, 2)`` acting on ``(x, y)`` column vectors (k = 0 identity)."""
+    out = []
+    for k in range(8):
+        m = np.linalg.matrix_power(_R, k % 4)
+        if k >= 4:
+            m = m @ _F
+        out.append(m)
+    return np.stack(out)
+
+
+DIHEDRAL = dihedral_matrices()
+
+#: heading index → cell step (dx, dy): 0 = east, counter-clockwise in 45° steps.
+HEADING_STEPS = np.array(
+    [[1, 0], [1, 1], [0, 1], [-1, 1], [-1, 0], [-1, -1], [0, -1], [1, -1]], dtype=np.int64
+)
+
+
+def heading_of_step(dx: int, dy: int) -> int:
+    """Heading index of a unit cell step ``(dx, dy)``."""
+    hit = np.flatnonzero((HEADING_STEPS[:, 0] == dx) & (HEADING_STEPS[:, 1] == dy))
+    if len(hit) != 1:
+        raise QuadgslError(f"({dx}, {dy}) is not a unit grid step")
+    return int(hit[0])
+
+
+def heading_permutation(k: int) -> np.ndarray:
+    """``perm (8,)`` with ``perm[h]`` = the heading that heading ``h`` becomes under transform k."""
+    steps = HEADING_STEPS @ DIHEDRAL[k].T
+    return np.array([heading_of_step(*s) for s in steps], dtype=np.int64)
+
+
+def transform_grid(a: np.ndarray, k: int) -> np.ndarray:
+    """Apply transform ``k`` to a square grid ``a (S, S, ...)`` indexed ``(iy, ix, ...)``.
+
+    Cell ``p`` of the input lands at ``M_k p`` of the output (offsets from the centre). Vector
+    data (wind) must be rotated separately with :func:`transform_vectors`."""
+    s = a.shape[0]
+    if a.shape[1] != s:
+        raise QuadgslError(f"dihedral transforms need a square grid, got {a.shape[:2]}")
+    iy, ix = np.mgrid[0:s, 0:s]
+    # output cell (iy', ix') takes the input cell M^-1 (ix', iy') (M orthogonal: M^-1 = M^T)
+    src = np.stack([ix.ravel(), iy.ravel()]) * 2 - (s - 1)  # doubled centre offsets (ints)
+    back = DIHEDRAL[k].T @ src
+    bx, by = (back + (s - 1)) // 2
+    return a[by, bx].reshape(a.shape)
+
+
+def transform_vectors(v: np.ndarray, k: int) -> np.ndarray:
+    """Apply transform ``k`` to vectors ``v (..., 2)`` ``(x, y)``."""
+    return v @ DIHEDRAL[k].T.astype(v.dtype)
+
+
+@dataclass(frozen=True)
+class GridMaps:
+    """One scenario on the navigation grid (shapes in the module docstring)."""
+
+    name: str
+    occupancy: np.ndarray  # (ny, nx) bool, True = blocked
+    concentration: np.ndarray  # (T, ny, nx) float32 ppm
+    wind: np.ndarray  # (T, ny, nx, 2) float32 m/s
+    times: np.ndarray  # (T,) s, evenly spaced
+    source_cell: tuple[int, int]  # (iy, ix)
+    cell: float = DEFAULT_CELL
+    #: start of the stationary part of the field (s) that episodes loop over.
+    warmup_s: float = 0.0
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.occupancy.shape
+
+    @property
+    def frame_dt(self) -> float:
+        return float(self.times[1] - self.times[0]) if len(self.times) > 1 else 1.0
+
+    @property
+    def loop_frames(self) -> tuple[int, int]:
+        """``(first, count)``: the frames an episode loops over once past the field's end."""
+        first = int(np.clip(round((self.warmup_s - self.times[0]) / self.frame_dt), 0, len(self.times) - 1))
+        return first, len(self.times) - first
+
+    def mean_wind(self) -> np.ndarray:
+        """Mean wind ``(2,)`` m/s over the looped frames and the free cells (the flow direction)."""
+        first, _ = self.loop_frames
+        free = ~self.occupancy
+        return self.wind[first:, free].mean(axis=(0, 1))
+
+    def frame_index(self, t_field: np.ndarray) -> np.ndarray:
+        """Frame indices for field times (s), looping the stationary part past the end."""
+        first, count = self.loop_frames
+        idx = np.floor((np.asarray(t_field) - self.times[0]) / self.frame_dt + 1e-9).astype(np.int64)
+        idx = np.where(idx >= len(self.times), first + (idx - first) % count, idx)
+        return np.clip(idx, 0, len(self.times) - 1)
+
+    def free_starts(self) -> np.ndarray:
+        """``(K, 2)`` ``(iy, ix)`` free cells not at/adjacent to the source, reachable from it."""
+        from quadgsl.search.astar import reachable_mask
+
+        sy, sx = self.source_cell
+        iy, ix = np.nonzero(~self.occupancy)
+        far = np.maximum(np.abs(iy - sy), np.abs(ix - sx)) > 1
+        reach = reachable_mask(self.occupancy, self.source_cell)
+        keep = far & reach[iy, ix]
+        return np.stack([iy[keep], ix[keep]], axis=1)
+
+    @classmethod
+    def from_field(
+        cls,
+        field,
+        cell: float = DEFAULT_CELL,
+        dilate_radius: float = 0.0,
+        warmup_s: float | None = None,
+        name: str | None = None,
+    ) -> "GridMaps":
+        """Grid the field's ``scenario`` and sample its frames on the navigation grid.
+
+        ``warmup_s`` default: a third of the field duration (the plume has crossed the arena by
+        then in the shipped scenarios) capped at 60 s."""
+        scen = field.scenario
+        occ = occupancy_grid(tuple(scen.size), scen.boxes_array(), cell=cell, dilate_radius=dilate_radius)
+        if hasattr(field, "grid_series"):
+            times, conc, wind = field.grid_series(cell)
+        else:
+            times = np.asarray(field.times, dtype=float)
+            conc = np.stack([field.concentration_map(float(t), cell) for t in times])
+            wind = np.stack([field.wind_map(float(t), cell) for t in times])
+        times = np.asarray(times, dtype=float)
+        conc = np.asarray(conc, dtype=np.float32)
+        wind = np.asarray(wind, dtype=np.float32)[..., :2]
+        if conc.shape[1:] != occ.shape or wind.shape[1:3] != occ.shape:
+            raise QuadgslError(
+                f"field {getattr(scen, 'name', '?')}: grid {conc.shape[1:]} does not match the occupancy {occ.shape}"
+            )
+        if len(times) > 2 and np.ptp(np.diff(times)) > 1e-6 * max(1.0, abs(times[-1])):
+            # resample onto an even grid at the median spacing (nearest earlier frame)
+            dt = float(np.median(np.diff(times)))
+            even = np.arange(times[0], times[-1] + 1e-9, dt)
+            pick = np.clip(np.searchsorted(times, even + 1e-9) - 1, 0, len(times) - 1)
+            times, conc, wind = even, conc[pick], wind[pick]
+        src = np.asarray(field.source, dtype=float)
+        sx = int(np.clip(np.floor(src[0] / cell), 0, occ.shape[1] - 1))
+        sy = int(np.clip(np.floor(src[1] / cell), 0, occ.shape[0] - 1))
+        occ = occ.copy()
+        occ[sy, sx] = False  # the source cell itself is the goal, never blocked
+        duration = float(times[-1] - times[0])
+        if warmup_s is None:
+            warmup_s = times[0] + min(60.0, duration / 3)
+        return cls(
+            name=name or getattr(scen, "name", "field"),
+            occupancy=occ,
+            concentration=conc,
+            wind=wind,
+            times=times,
+            source_cell=(sy, sx),
+            cell=float(cell),
+            warmup_s=float(warmup_s),
+        )
+
+    def save(self, path: str | os.PathLike) -> None:
+        """Write an npz cache (atomic)."""
+        from quadgsl.io import atomic_path
+
+        with atomic_path(path, suffix=".npz") as tmp:
+            np.savez_compressed(
+                tmp,
+                name=np.array(self.name),
+                occupancy=self.occupancy,
+                concentration=self.concentration,
+                wind=self.wind,
+                times=self.times,
+                source_cell=np.array(self.source_cell),
+                cell=np.array(self.cell),
+                warmup_s=np.array(self.warmup_s),
+            )
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> "GridMaps":
+        with np.load(path, allow_pickle=False) as z:
+            return cls(
+                name=str(z["name"]),
+                occupancy=z["occupancy"].astype(bool),
+                concentration=z["concentration"].astype(np.float32),
+                wind=z["wind"].astype(np.float32),
+                times=z["times"].astype(float),
+                source_cell=tuple(int(v) for v in z["source_cell"]),
+                cell=float(z["cell"]),
+                warmup_s=float(z["warmup_s"]),
+            )
+
+
+def cache_dir() -> Path:
+    """Where gridded fields are cached (``$QUADGSL_CACHE`` or ``~/.cache/quadgsl``)."""
+    return Path(os.environ.get("QUADGSL_CACHE", Path.home() / ".cache" / "quadgsl")) / "gridmaps"
+
+
+def load_maps(spec: str, cell: float = DEFAULT_CELL, dilate_radius: float = 0.0) -> GridMaps:
+    """Grid maps of a scenario given by name, scenario/field file path, or ``synthetic:KIND``.
+
+    Real fields come from ``quadgsl.plume.field.load_field`` (the shipped fields/ or a built
+    one); the gridded result is cached as npz keyed by the field file's path and mtime."""
+    if spec.startswith("synthetic:"):
+        from quadgsl.search.synthetic import synthetic_field
+
+        return GridMaps.from_field(synthetic_field(spec.split(":", 1)[1]), cell, dilate_radius)
+    try:
+        from quadgsl.plume.field import load_field
+    except ImportError as exc:  # the plume area has not landed
+        raise QuadgslError(f"scenario {spec!r}: no plume fields available ({exc})") from None
+    field_path = _field_file(spec)
+    key = None
+    if field_path is not None:
+        st = field_path.stat()
+        key = hashlib.sha1(f"{field_path.resolve()}|{st.st_mtime_ns}|{cell}|{dilate_radius}".encode()).hexdigest()[:16]
+        cached = cache_dir() / f"{field_path.stem}-{key}.npz"
+        if cached.exists():
+            try:
+                return GridMaps.load(cached)
+            except Exception:  # a corrupt cache entry: rebuild
+                pass
+    try:
+        field = load_field(spec)
+    except QuadgslError:
+        raise
+    except FileNotFoundError as exc:
+        raise QuadgslError(f"scenario {spec!r} has no field: {exc}") from None
+    maps = GridMaps.from_field(field, cell, dilate_radius)
+    if key is not None:
+        try:
+            maps.save(cache_dir() / f"{field_path.stem}-{key}.npz")
+        except OSError:
+            pass
+    return maps
+
+
+def _field_file(spec: str) -> Path | None:
+    """The field file behind a spec when it can be found cheaply (for the cache key)."""
+    from quadgsl import FIELDS
+
+    p = Path(spec)
+    if p.suffix in (".npz", ".h5") and p.exists():
+        return p
+    for cand in (FIELDS / f"{spec}.npz", FIELDS / spec / "field.npz"):
+        if cand.exists():
+            return cand
+    return None

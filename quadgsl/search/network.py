@@ -1,0 +1,63 @@
+"""The Dueling Q-network: a small CNN on the ``(5, N, N)`` window, then value and advantage
+streams combined as ``Q = V + A − mean(A)`` (Wang et al. 2016)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import torch
+from torch import nn
+
+from quadgsl import QuadgslError
+from quadgsl.search.obs import N_CHANNELS
+
+
+@dataclass(frozen=True)
+class NetConfig:
+    """Architecture (stored in checkpoints; a mismatch on load is a QuadgslError)."""
+
+    #: observation window side (cells), must equal ObsConfig.window.
+    window: int = 31
+    #: conv channels: 16/32/32 keeps a batch-64 update near 12 ms on 2 CPU threads.
+    channels: tuple[int, int, int] = (16, 32, 32)
+    #: hidden units of each dueling stream.
+    hidden: int = 128
+    #: number of headings.
+    n_actions: int = 8
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["channels"] = list(self.channels)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "NetConfig":
+        try:
+            return cls(window=int(d["window"]), channels=tuple(int(c) for c in d["channels"]),
+                       hidden=int(d["hidden"]), n_actions=int(d["n_actions"]))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise QuadgslError(f"checkpoint network config is invalid: {exc}") from None
+
+
+class DuelingQNet(nn.Module):
+    """``forward(obs (B, 5, N, N) float32) -> Q (B, n_actions)``."""
+
+    def __init__(self, cfg: NetConfig = NetConfig()):
+        super().__init__()
+        self.cfg = cfg
+        c1, c2, c3 = cfg.channels
+        self.features = nn.Sequential(
+            nn.Conv2d(N_CHANNELS, c1, kernel_size=4, stride=2), nn.ReLU(),
+            nn.Conv2d(c1, c2, kernel_size=3, stride=2), nn.ReLU(),
+            nn.Conv2d(c2, c3, kernel_size=3, stride=1), nn.ReLU(),
+            nn.Flatten(),
+        )
+        with torch.no_grad():
+            n = self.features(torch.zeros(1, N_CHANNELS, cfg.window, cfg.window)).shape[1]
+        self.value = nn.Sequential(nn.Linear(n, cfg.hidden), nn.ReLU(), nn.Linear(cfg.hidden, 1))
+        self.advantage = nn.Sequential(nn.Linear(n, cfg.hidden), nn.ReLU(), nn.Linear(cfg.hidden, cfg.n_actions))
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        h = self.features(obs)
+        a = self.advantage(h)
+        return self.value(h) + a - a.mean(dim=1, keepdim=True)

@@ -1,0 +1,63 @@
+"""The observation the policies see: a robot-centred ``(5, N, N)`` window of the navigation grid.
+
+Channels (cell values; outside the map or never measured → 0 except the obstacle channel):
+
+0. visits: ``min(P, visit_cap) / visit_cap`` with ``P`` the number of times the robot has been in
+   the cell (its start counts once),
+1. obstacles: 1 for a blocked cell or a cell outside the map, else 0,
+2. concentration: ``log1p(c / conc_scale)`` of the newest measurement taken in that cell (ppm),
+3. wind x (east) and 4. wind y (north) of the newest measurement there, divided by ``wind_scale``.
+
+The robot is in the centre cell ``(N // 2, N // 2)``; row index grows northwards (``iy``) and
+column eastwards (``ix``), as in the map. Same builder logic in the batched environment
+(``env.GridEnv``) and the deployment builder (``deploy.ObservationBuilder``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from quadgsl import QuadgslError
+
+N_CHANNELS = 5
+CH_VISITS, CH_OBSTACLE, CH_CONC, CH_WIND_X, CH_WIND_Y = range(N_CHANNELS)
+
+
+@dataclass(frozen=True)
+class ObsConfig:
+    """How measurements become observation values (stored in every checkpoint)."""
+
+    #: window side N (cells, odd): 31 cells = 15.5 m covers half of a 15 m arena in each direction.
+    window: int = 31
+    #: visit counts saturate here: beyond a few revisits more detail does not change the decision.
+    visit_cap: int = 10
+    #: ppm scale of the log1p concentration channel: resolves 0.1–100 ppm plumes (GADEN ~10 ppm peaks).
+    conc_scale: float = 1.0
+    #: m/s scale of the wind channels: indoor flows are 0.1–1 m/s.
+    wind_scale: float = 1.0
+
+    def __post_init__(self):
+        if self.window < 3 or self.window % 2 == 0:
+            raise QuadgslError(f"observation window must be odd and ≥ 3, got {self.window}")
+
+    @property
+    def radius(self) -> int:
+        return self.window // 2
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "ObsConfig":
+        return cls(**{k: d[k] for k in ("window", "visit_cap", "conc_scale", "wind_scale") if k in d})
+
+    def visits_value(self, count):
+        return np.minimum(count, self.visit_cap).astype(np.float32) / np.float32(self.visit_cap)
+
+    def conc_value(self, c):
+        return np.log1p(np.maximum(np.asarray(c, dtype=np.float32), 0.0) / np.float32(self.conc_scale))
+
+    def wind_value(self, w):
+        return np.asarray(w, dtype=np.float32) / np.float32(self.wind_scale)
