@@ -82,8 +82,15 @@ class MissionConfig:
     fall_tilt: float = 1.05
     #: ... or trunk centre height above the local ground (m) below this (belly on the ground).
     fall_height: float = 0.07
-    #: Trajectory log rate (Hz) for plots and path length (filters the trot's step-rate sway).
-    log_hz: float = 10.0
+    #: Impose rough ground (the scenario format's default ``[terrain]`` bumps over the whole map) on
+    #: a scenario that has no ``[terrain]`` table, so that held-out maps are rugged too.
+    rough_default: bool = False
+    #: Trajectory log rate (Hz) for plots, fall checks and path length.
+    log_hz: float = 20.0
+    #: Moving-average window (s) of the logged path before its length is taken: the trunk's lateral
+    #: sway on the trot has a period of ~0.6 s (two 0.3 s gait periods, measured), which is not
+    #: distance travelled (:func:`path_length`).
+    path_smoothing_s: float = 0.6
     #: Video: simulated seconds per video second (a 2-minute mission → a 30 s clip).
     video_speedup: float = 4.0
     #: Video frame rate (frames per video second).
@@ -158,8 +165,8 @@ class MissionResult:
 
     Metrics: ``success``, ``fell``, ``collision`` (a move into an obstacle/off the map was chosen),
     ``reason`` (success|collision|fell|stuck|max_steps|time_limit), ``steps`` (decisions executed),
-    ``sim_seconds`` (since launch), ``wall_seconds``, ``path_length_m`` (walked trunk path, xy, logged
-    at ``log_hz``), ``grid_path_length_m`` (cell-to-cell moves, as the grid environment counts),
+    ``sim_seconds`` (since launch), ``wall_seconds``, ``path_length_m`` (walked trunk path in xy, logged at
+    ``log_hz`` and averaged over the trot's sway period, :func:`path_length`), ``grid_path_length_m`` (cell-to-cell moves, as the grid environment counts),
     ``shortest_m`` (A* from the start cell to the goal), ``overhead_rate`` (= path_length_m /
     shortest_m, the paper's real-robot definition), ``overhead_rate_grid`` (= grid_path_length_m /
     shortest_m, comparable with the grid environment), ``final_distance_m`` (trunk to source, xy).
@@ -382,11 +389,12 @@ def prepare_mission(
 DEFAULT_BLOCK_HEIGHT = 0.6
 
 
-def terrain_for_scenario(scenario: Any, cache: str | Path | None = None) -> Any:
+def terrain_for_scenario(scenario: Any, cache: str | Path | None = None, rough_default: bool = False) -> Any:
     """The :class:`~quadgsl.terrain.spec.TerrainSpec` of a scenario: its size, its obstacle blocks
     (with their heights) and its rough ground. A scenario's ``terrain.region = (x0, y0, x1, y1)``
     restricts the bumps to that rectangle (flat elsewhere, with a one-bump-spacing cosine taper at
-    the edges); the masked heights are written once to a heightfield file in ``cache`` (default
+    the edges). ``rough_default``: a scenario without ``[terrain]`` gets the
+    :class:`quadgsl.scenario.TerrainParams` defaults (bumps everywhere). The masked heights are written once to a heightfield file in ``cache`` (default
     ``$QUADGSL_CACHE`` or ``~/.cache/quadgsl``) keyed by the terrain parameters."""
     import hashlib
     import os
@@ -402,6 +410,10 @@ def terrain_for_scenario(scenario: Any, cache: str | Path | None = None) -> Any:
     )
     size = tuple(float(v) for v in scenario.size)
     tp = getattr(scenario, "terrain", None)
+    if tp is None and rough_default:
+        from quadgsl.scenario import TerrainParams
+
+        tp = TerrainParams()
     common = dict(size=size, boxes=tuple(map(tuple, boxes)), box_heights=tuple(heights))
     if tp is None or tp.kind != "rough":
         return TerrainSpec(kind="flat", **common)
@@ -454,12 +466,28 @@ class _SensorClock:
 
 
 def _tilt_and_yaw(R: np.ndarray) -> tuple[float, float, float, float]:
-    """``(tilt, roll, pitch, yaw)`` (rad) of a trunk-to-world rotation ``(3, 3)`` (ZYX Euler)."""
-    tilt = float(np.arccos(np.clip(R[2, 2], -1.0, 1.0)))
-    yaw = math.atan2(R[1, 0], R[0, 0])
-    pitch = math.asin(float(np.clip(-R[2, 0], -1.0, 1.0)))
-    roll = math.atan2(R[2, 1], R[2, 2])
+    """``(tilt, roll, pitch, yaw)`` (rad) of a trunk-to-world rotation ``(3, 3)`` (ZYX Euler).
+    Scalar math: this runs every control period."""
+    r00, r10, r20, r21, r22 = float(R[0, 0]), float(R[1, 0]), float(R[2, 0]), float(R[2, 1]), float(R[2, 2])
+    tilt = math.acos(min(1.0, max(-1.0, r22)))
+    yaw = math.atan2(r10, r00)
+    pitch = math.asin(min(1.0, max(-1.0, -r20)))
+    roll = math.atan2(r21, r22)
     return tilt, roll, pitch, yaw
+
+
+def path_length(xy: np.ndarray, window: int) -> float:
+    """Length (m) of a logged path ``xy (N, 2)`` after a centred moving average over ``window``
+    samples (the sway period): the trot's lateral sway is not distance travelled."""
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    if len(xy) < 2:
+        return 0.0
+    w = max(1, min(int(window), len(xy)))
+    if w > 1:
+        kernel = np.ones(w) / w
+        core = np.column_stack([np.convolve(xy[:, k], kernel, mode="valid") for k in range(2)])
+        xy = np.vstack([xy[:1], core, xy[-1:]])  # keep the true start and end points
+    return float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
 
 
 def _grid_step_length(a: int) -> float:
@@ -528,7 +556,7 @@ def run_mission(
     source = np.asarray(fld.source, dtype=float)
     t_loop0, duration = float(maps.warmup_s), float(maps.times[-1])
 
-    terrain = terrain_for_scenario(setup.scenario)
+    terrain = terrain_for_scenario(setup.scenario, rough_default=cfg.rough_default)
     x0, y0 = setup.start_xy
     world = build_world(terrain, start=(x0, y0, 0.0), params=setup.robot_params)
     body = _Body(world, controller_config)
@@ -561,7 +589,7 @@ def run_mission(
     w_vals: list[np.ndarray] = []
     w_near: list[bool] = []
     log_period = 1.0 / cfg.log_hz
-    next_log = 0.0
+    next_log = -cfg.settle_s
     target_xy = np.array([x0, y0])
     yaw_ref = 0.0
     fell = False
@@ -586,14 +614,14 @@ def run_mission(
             wind_clock.advance(t)
             if wv is not None:
                 w_vals.append(wv), w_near.append(near)
-        R = data.xmat[world.trunk_body_id].reshape(3, 3)
-        tilt, roll, pitch, _ = _tilt_and_yaw(R)
-        if t >= next_log - 1e-9 and t >= 0.0:
-            log_t.append(t), log_xyz.append(xyz.copy()), log_rpy.append((roll, pitch, _))
+        if t >= next_log - 1e-9:  # log and fall check at log_hz (also while settling)
+            tilt, roll, pitch, yaw = _tilt_and_yaw(data.xmat[world.trunk_body_id].reshape(3, 3))
+            if t >= 0.0:
+                log_t.append(t), log_xyz.append(xyz.copy()), log_rpy.append((roll, pitch, yaw))
             next_log = t + log_period
-        ground = float(terrain.ground_height(np.array([xyz[0]]), np.array([xyz[1]]))[0])
-        if tilt > cfg.fall_tilt or xyz[2] - ground < cfg.fall_height:
-            fell = True
+            ground = float(terrain.ground_height(np.array([xyz[0]]), np.array([xyz[1]]))[0])
+            if tilt > cfg.fall_tilt or xyz[2] - ground < cfg.fall_height:
+                fell = True
         if recorder is not None:
             recorder.maybe_capture(t, tf, log_xyz)
 
@@ -614,7 +642,8 @@ def run_mission(
         tick(zero, t)
         t += body.dt
     t = 0.0
-    log_t.append(0.0), log_xyz.append(data.xpos[world.trunk_body_id].copy()), log_rpy.append((0.0, 0.0, 0.0))
+    _, roll0, pitch0, yaw0 = _tilt_and_yaw(data.xmat[world.trunk_body_id].reshape(3, 3))
+    log_t.append(0.0), log_xyz.append(data.xpos[world.trunk_body_id].copy()), log_rpy.append((roll0, pitch0, yaw0))
     next_log = log_period
     cell = setup.start_cell
     gas, wind = take_reading()
@@ -702,7 +731,7 @@ def run_mission(
     res.cell_wind = np.asarray(cell_wind, dtype=float).reshape(-1, 2)
     res.actions = np.asarray(actions, dtype=int)
     xy = res.log_xyz[:, :2]
-    res.path_length_m = float(np.sum(np.hypot(*np.diff(xy, axis=0).T))) if len(xy) > 1 else 0.0
+    res.path_length_m = path_length(xy, round(cfg.path_smoothing_s * cfg.log_hz))
     res.grid_path_length_m = float(grid_len)
     res.shortest_m = setup.shortest_m
     if setup.shortest_m > 0:
@@ -712,3 +741,73 @@ def run_mission(
     res.final_distance_m = float(np.hypot(end[0] - source[0], end[1] - source[1]))
     res.wall_seconds = time.perf_counter() - wall0
     return res
+
+
+# ----------------------------------------------------------------------------------------------
+# Adapters to the plume sensors and the search policies (kept in one place).
+# ----------------------------------------------------------------------------------------------
+
+
+def make_sensors(scenario: Any, rng: np.random.Generator) -> tuple[Any, Any]:
+    """``(gas_sensor, anemometer)`` for the scenario's gas (CO2 → NDIR, else PID), reset with ``rng``."""
+    from quadgsl.plume import sensors
+
+    gas = getattr(getattr(scenario, "source", None), "gas", "ethanol")
+    g_rng, a_rng = rng.spawn(2)
+    gas_sensor = sensors.CO2Sensor() if gas == "co2" else sensors.PIDSensor()
+    anemometer = sensors.Anemometer()
+    gas_sensor.reset(g_rng)
+    anemometer.reset(a_rng)
+    return gas_sensor, anemometer
+
+
+def gas_reading(sensor: Any, t_field: float, position: np.ndarray, rotation: np.ndarray, fld: Any) -> float | None:
+    """The gas sensor's reading as the concentration *above background* (ppm) the policies were
+    trained on, or None when the sensor produced no sample."""
+    r = sensor.sample(t_field, position, rotation, fld)
+    if r is None:
+        return None
+    value = float(getattr(r, "ppm", getattr(r, "value", r)))
+    return value - float(getattr(sensor, "background_ppm", 0.0))
+
+
+def wind_reading(sensor: Any, t_field: float, position: np.ndarray, rotation: np.ndarray, fld: Any) -> np.ndarray | None:
+    """The anemometer's reading as a world-frame horizontal wind vector ``(2,)`` m/s."""
+    r = sensor.sample(t_field, position, rotation, fld)
+    if r is None:
+        return None
+    v = np.asarray(getattr(r, "world", getattr(r, "vector", r)), dtype=float).reshape(-1)
+    return v[:2].copy()
+
+
+def _make_policy(spec: str, maps: Any, cfg: MissionConfig) -> Any:
+    from quadgsl.search.baselines import make_baseline
+
+    try:
+        return make_baseline(spec)
+    except QuadgslError:
+        raise
+
+
+def _reset_policy(policy: Any, rng: np.random.Generator, setup: MissionSetup) -> None:
+    policy.reset(setup.occupancy, rng, setup.cfg.cell)
+
+
+def make_observation_builder(setup: MissionSetup) -> Any:
+    return {"records": []}
+
+
+def record_observation(builder: Any, cell: tuple[int, int], t: float, gas: float, wind: np.ndarray, setup: MissionSetup) -> None:
+    builder["records"].append((cell, t, gas, np.asarray(wind, dtype=float)))
+
+
+def build_observation(builder: Any, cell: tuple[int, int], t: float, setup: MissionSetup) -> Any:
+    return builder["records"][-1]
+
+
+def policy_act(policy: Any, obs: Any, setup: MissionSetup, env: Any = None) -> int:
+    if env is not None:
+        i = 0
+        return policy.act(tuple(int(v) for v in env.pos[i]), float(env.last_conc[i]), env.last_wind[i])
+    cell, _, gas, wind = obs
+    return policy.act(cell, gas, wind)
