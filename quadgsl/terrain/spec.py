@@ -129,7 +129,13 @@ class TerrainSpec:
             if not self.is_rough:
                 h = np.zeros(hf.grid_samples(self.size, self.resolution), np.float32)
             elif self.heightfield_file is not None:
-                h, _ = hf.load_heightfield(self.heightfield_file)
+                h, res = hf.load_heightfield(self.heightfield_file)
+                expect = hf.grid_samples(self.size, res)
+                if h.shape != expect:
+                    raise QuadgslError(
+                        f"{self.heightfield_file}: heightfield {h.shape} at {res} m does not cover the "
+                        f"{self.size[0]} x {self.size[1]} m map (needs {expect})"
+                    )
             else:
                 rng = np.random.default_rng(self.seed)
                 h = hf.bump_heightfield(self.size, self.bump_height, self.bump_spacing, self.resolution, rng)
