@@ -1,0 +1,480 @@
+"""Filament gas dispersion (Farrell et al. 2002, as GADEN implements it), vectorised over filaments.
+
+Each filament is a Gaussian puff: centre ``(x, y, z)`` (m, world frame) and width
+``σ² = σ0² + γ·age``. Filaments are released at the source (a Poisson count per step with
+``variable_rate``, else a steady count), advected by the wind interpolated at their centre, moved by
+a Gaussian random walk of ``noise`` metres per axis per step, and:
+
+- a move that would end inside an obstacle, below the floor or above the ceiling is not taken (the
+  filament stays where it was for that step), as in GADEN;
+- a filament crossing the arena boundary through an outlet opening is removed; crossing a solid wall
+  (or the inlet) is a move not taken.
+
+Concentration at a point is the sum over filaments of
+``C = ppm_center · (σ0/σ)³ · exp(−r²/2σ²)`` (GADEN's ``Q/((2π)^{3/2}σ³)`` with ``Q`` fixed by
+``ppm_center`` at σ0), counting only filaments within ``cutoff·σ`` that have line of sight to the
+point (the segment between them does not pass through an obstacle; ray-marched through the obstacle
+height map).
+
+Deviation from GADEN, on purpose: GADEN's ``variable_rate`` draws a uniform count in
+``[0, rate·dt]`` (half the nominal mean rate); here a Poisson count of mean ``rate·dt`` keeps the
+mean release rate equal to ``release_rate``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Protocol, Sequence
+
+import numpy as np
+from scipy import ndimage
+
+from quadgsl import QuadgslError
+from quadgsl.scenario import Opening, Scenario
+from quadgsl.terrain.occupancy import grid_shape, rasterize_boxes
+
+
+class WindLike(Protocol):
+    """What the filament model needs from a wind series (quadgsl.plume.wind.WindSeries fits)."""
+
+    times: np.ndarray  # (T,) s
+    u: np.ndarray  # (T, ny, nx) m/s at cell centres
+    v: np.ndarray  # (T, ny, nx) m/s
+    cell: float  # m
+
+    def sample_xy(self, x: np.ndarray, y: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]: ...
+
+
+# ---------------------------------------------------------------------------------------------
+# interpolation on cell-centred grids
+
+
+def bilinear_weights(x: np.ndarray, y: np.ndarray, cell: float, nx: int, ny: int):
+    """Corner indices and weights of bilinear interpolation on a cell-centred grid (clamped at the
+    border). Returns ``(i00, i01, i10, i11, w00, w01, w10, w11)`` with flat indices ``iy*nx + ix``."""
+    gx = np.clip(np.asarray(x, dtype=np.float64) / cell - 0.5, 0.0, nx - 1.0)
+    gy = np.clip(np.asarray(y, dtype=np.float64) / cell - 0.5, 0.0, ny - 1.0)
+    ix = np.minimum(gx.astype(np.intp), max(nx - 2, 0))
+    iy = np.minimum(gy.astype(np.intp), max(ny - 2, 0))
+    fx = gx - ix
+    fy = gy - iy
+    ix1 = np.minimum(ix + 1, nx - 1)
+    iy1 = np.minimum(iy + 1, ny - 1)
+    i00 = iy * nx + ix
+    i01 = iy * nx + ix1
+    i10 = iy1 * nx + ix
+    i11 = iy1 * nx + ix1
+    return i00, i01, i10, i11, (1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy
+
+
+def time_bracket(times: np.ndarray, t: float) -> tuple[int, int, float]:
+    """``(i0, i1, w)`` such that a value at ``t`` is ``(1-w)·a[i0] + w·a[i1]`` (clamped at the ends)."""
+    n = len(times)
+    if n == 1 or t <= times[0]:
+        return 0, 0, 0.0
+    if t >= times[-1]:
+        return n - 1, n - 1, 0.0
+    i1 = int(np.searchsorted(times, t, side="right"))
+    i0 = i1 - 1
+    w = (t - times[i0]) / (times[i1] - times[i0])
+    return i0, i1, float(w)
+
+
+@dataclass(frozen=True)
+class GridWind:
+    """A wind series on a cell-centred grid: ``u, v (T, ny, nx)`` m/s at ``times (T,)``.
+
+    The stand-in used in tests (uniform or analytic winds) and when no solver is available; same
+    interface as ``quadgsl.plume.wind.WindSeries`` for what the filament model reads.
+    """
+
+    times: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    cell: float
+
+    def sample_xy(self, x: np.ndarray, y: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Wind ``(u (N,), v (N,))`` m/s at points ``x, y (N,)`` and time ``t`` (bilinear, linear in t)."""
+        _, ny, nx = self.u.shape
+        i0, i1, w = time_bracket(self.times, t)
+        idx = bilinear_weights(x, y, self.cell, nx, ny)
+        out = []
+        for arr in (self.u, self.v):
+            f = arr[i0].ravel() if w == 0 else ((1 - w) * arr[i0] + w * arr[i1]).ravel()
+            out.append(f[idx[0]] * idx[4] + f[idx[1]] * idx[5] + f[idx[2]] * idx[6] + f[idx[3]] * idx[7])
+        return out[0], out[1]
+
+    def sample(self, points: np.ndarray, t: float) -> np.ndarray:
+        """Wind ``(N, 3)`` m/s at ``points (N, ≥2)`` (w = 0: the flow is 2-D)."""
+        p = np.asarray(points, dtype=float).reshape(-1, np.shape(points)[-1])
+        u, v = self.sample_xy(p[:, 0], p[:, 1], t)
+        return np.stack([u, v, np.zeros_like(u)], axis=1)
+
+
+def uniform_wind(size: tuple[float, float], velocity: tuple[float, float], duration_s: float,
+                 cell: float = 0.5, dt: float | None = None) -> GridWind:  # fmt: skip
+    """A constant, uniform wind ``velocity = (u, v)`` m/s over the arena (two frames: 0 and duration)."""
+    ny, nx = grid_shape(size, cell)
+    times = np.array([0.0, float(duration_s)])
+    u = np.full((2, ny, nx), velocity[0], dtype=np.float32)
+    v = np.full((2, ny, nx), velocity[1], dtype=np.float32)
+    return GridWind(times, u, v, cell)
+
+
+def inlet_outlet_uniform_wind(scenario: Scenario, cell: float = 0.5) -> GridWind:
+    """A uniform stand-in wind along the inlet's inward normal, at the inlet speed scaled by the
+    inlet's share of its wall (volume flux spread over the room's cross-section)."""
+    lx, ly = scenario.size
+    wall = ly if scenario.inlet.side in ("west", "east") else lx
+    speed = scenario.wind.speed * scenario.inlet.width / wall
+    nx_, ny_ = scenario.inlet.normal
+    return uniform_wind(scenario.size, (speed * nx_, speed * ny_), scenario.duration_s, cell)
+
+
+# ---------------------------------------------------------------------------------------------
+# obstacles
+
+
+def mesh_height_map(scenario: Scenario, resolution: float) -> np.ndarray:
+    """Top height (m) of the scenario's STL meshes over each ``resolution`` cell, ``(ny, nx)``
+    (0 where no mesh is above the ground). Rays are cast straight down through the cell centres."""
+    ny, nx = grid_shape(scenario.size, resolution)
+    hmap = np.zeros((ny, nx))
+    if not scenario.meshes:
+        return hmap
+    import trimesh
+
+    for m in scenario.meshes:
+        try:
+            mesh = trimesh.load(m.path, file_type="stl", force="mesh")
+        except Exception as exc:  # trimesh raises many types on a malformed file
+            raise QuadgslError(f"{m.path}: malformed STL: {exc}") from None
+        if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+            raise QuadgslError(f"{m.path}: malformed STL: no triangles")
+        mesh = mesh.copy()
+        mesh.apply_scale(m.scale)
+        mesh.apply_translation(m.offset)
+        (x0, y0, _), (x1, y1, z1) = mesh.bounds
+        ix = np.arange(max(0, int(x0 / resolution)), min(nx, int(math.ceil(x1 / resolution))))
+        iy = np.arange(max(0, int(y0 / resolution)), min(ny, int(math.ceil(y1 / resolution))))
+        if len(ix) == 0 or len(iy) == 0:
+            continue
+        gx, gy = np.meshgrid((ix + 0.5) * resolution, (iy + 0.5) * resolution)
+        origins = np.stack([gx.ravel(), gy.ravel(), np.full(gx.size, z1 + 1.0)], axis=1)
+        dirs = np.tile([0.0, 0.0, -1.0], (len(origins), 1))
+        locs, ray_idx, _ = mesh.ray.intersects_location(origins, dirs, multiple_hits=False)
+        top = np.zeros(len(origins))
+        np.maximum.at(top, ray_idx, np.maximum(locs[:, 2], 0.0))
+        sub = hmap[np.ix_(iy, ix)]
+        hmap[np.ix_(iy, ix)] = np.maximum(sub, top.reshape(gx.shape))
+    return hmap
+
+
+def obstacle_height_map(scenario: Scenario, resolution: float) -> np.ndarray:
+    """Obstacle top height (m) per ``resolution`` cell, ``(ny, nx)``; 0 = free ground."""
+    ny, nx = grid_shape(scenario.size, resolution)
+    hmap = np.zeros((ny, nx))
+    for box, row in zip(scenario.obstacles, scenario.boxes_array()):
+        m = rasterize_boxes(scenario.size, row[None, :], resolution)
+        hmap[m] = np.maximum(hmap[m], box.sz)
+    return np.maximum(hmap, mesh_height_map(scenario, resolution))
+
+
+# ---------------------------------------------------------------------------------------------
+# the filament simulation
+
+
+@dataclass(frozen=True)
+class SimParams:
+    """Numerics of the filament simulation (the physics is in the scenario's FilamentParams)."""
+
+    obstacle_resolution: float = 0.05  # m: obstacle height-map cell for collisions and ray marching
+    release_spread: float = 0.05  # m: new filaments uniform within ±this of the source (GADEN ±1 cell)
+    max_filaments: int = 20000  # oldest dropped beyond this (faint: σ has grown past ~1 m by then)
+    cutoff_sigmas: float = 5.0  # GADEN's player sums filaments within 5σ
+    los_step: float = 0.05  # m: ray-marching step of the line-of-sight test
+
+
+@dataclass
+class FilamentState:
+    """Live filaments: ``pos (M, 3)`` m (world), ``age (M,)`` s, ``sigma (M,)`` m."""
+
+    pos: np.ndarray
+    age: np.ndarray
+
+    def sigma(self, sigma0: float, gamma: float) -> np.ndarray:
+        return np.sqrt(sigma0**2 + gamma * self.age)
+
+
+def _outlet_mask(x: np.ndarray, y: np.ndarray, size: tuple[float, float], outlet: Opening) -> np.ndarray:
+    """True where the point ``(x, y)`` has left the arena through the outlet opening."""
+    lx, ly = size
+    if outlet.side == "west":
+        return (x < 0) & (y >= outlet.start) & (y <= outlet.end)
+    if outlet.side == "east":
+        return (x > lx) & (y >= outlet.start) & (y <= outlet.end)
+    if outlet.side == "south":
+        return (y < 0) & (x >= outlet.start) & (x <= outlet.end)
+    return (y > ly) & (x >= outlet.start) & (x <= outlet.end)
+
+
+class FilamentModel:
+    """Steps the filaments of one scenario through a wind series.
+
+    ``hmap``: obstacle height map ``(ny, nx)`` at ``params.obstacle_resolution`` (computed from the
+    scenario when None). All randomness comes from ``rng``.
+    """
+
+    def __init__(self, scenario: Scenario, wind: WindLike, rng: np.random.Generator,
+                 params: SimParams = SimParams(), hmap: np.ndarray | None = None):  # fmt: skip
+        self.sc = scenario
+        self.fp = scenario.filaments
+        self.wind = wind
+        self.rng = rng
+        self.params = params
+        self.res = params.obstacle_resolution
+        self.hmap = obstacle_height_map(scenario, self.res) if hmap is None else hmap
+        self.state = FilamentState(np.zeros((0, 3)), np.zeros(0))
+        self.t = 0.0
+        self._carry = 0.0  # fractional filament count carried between steps (steady release)
+
+    # obstacle height under points (0 outside the map)
+    def height_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        ny, nx = self.hmap.shape
+        ix = np.clip((x / self.res).astype(np.intp), 0, nx - 1)
+        iy = np.clip((y / self.res).astype(np.intp), 0, ny - 1)
+        return self.hmap[iy, ix]
+
+    def _release(self, dt: float) -> None:
+        mean = self.sc.source.release_rate * dt
+        if self.fp.variable_rate:
+            n = int(self.rng.poisson(mean))
+        else:
+            self._carry += mean
+            n = int(self._carry)
+            self._carry -= n
+        if n == 0:
+            return
+        s = self.sc.source
+        spread = self.params.release_spread
+        new = np.array([s.x, s.y, s.z]) + self.rng.uniform(-spread, spread, size=(n, 3))
+        self.state.pos = np.concatenate([self.state.pos, new])
+        self.state.age = np.concatenate([self.state.age, np.zeros(n)])
+
+    def step(self, dt: float | None = None) -> None:
+        """Advance all filaments by one step of ``dt`` s (default: the scenario's filament dt)."""
+        dt = self.fp.dt if dt is None else dt
+        self._release(dt)
+        pos, age = self.state.pos, self.state.age
+        if len(pos):
+            u, v = self.wind.sample_xy(pos[:, 0], pos[:, 1], self.t)
+            new = pos.copy()
+            new[:, 0] += u * dt
+            new[:, 1] += v * dt
+            if self.fp.noise > 0:
+                new += self.rng.normal(0.0, self.fp.noise, size=new.shape)
+            lx, ly = self.sc.size
+            gone = _outlet_mask(new[:, 0], new[:, 1], self.sc.size, self.sc.outlet)
+            outside = (new[:, 0] < 0) | (new[:, 0] > lx) | (new[:, 1] < 0) | (new[:, 1] > ly)
+            blocked = outside | (new[:, 2] < 0) | (new[:, 2] > self.sc.height)
+            inside = ~blocked
+            blocked[inside] = new[inside, 2] < self.height_at(new[inside, 0], new[inside, 1])
+            new[blocked] = pos[blocked]
+            keep = ~gone
+            age = age + dt
+            pos, age = new[keep], age[keep]
+            if len(pos) > self.params.max_filaments:
+                pos, age = pos[-self.params.max_filaments :], age[-self.params.max_filaments :]
+            self.state.pos, self.state.age = pos, age
+        self.t += dt
+
+    def run(self, until: float, callback_times: Sequence[float] = (),
+            callback: Callable[[float, np.ndarray, np.ndarray], None] | None = None,
+            progress: Callable[[float], None] | None = None) -> None:  # fmt: skip
+        """Step until ``until`` s, calling ``callback(t, pos (M,3), sigma (M,))`` when the clock
+        reaches each of ``callback_times`` (sorted, s) and ``progress(dt)`` after every step."""
+        dt = self.fp.dt
+        pending = list(callback_times)
+        k = 0
+        eps = 1e-9
+        while k < len(pending) and pending[k] <= self.t + eps:
+            callback(self.t, self.state.pos, self.sigma())  # type: ignore[misc]
+            k += 1
+        n_steps = int(round((until - self.t) / dt))
+        for _ in range(n_steps):
+            self.step(dt)
+            while k < len(pending) and pending[k] <= self.t + eps:
+                callback(self.t, self.state.pos, self.sigma())  # type: ignore[misc]
+                k += 1
+            if progress is not None:
+                progress(dt)
+
+    def sigma(self) -> np.ndarray:
+        return self.state.sigma(self.fp.sigma0, self.fp.gamma)
+
+
+# ---------------------------------------------------------------------------------------------
+# concentration from filaments
+
+
+def peak_ppm(sigma: np.ndarray, ppm_center: float, sigma0: float) -> np.ndarray:
+    """Concentration (ppm) at the centre of filaments of width ``sigma (M,)``."""
+    return ppm_center * (sigma0 / sigma) ** 3
+
+
+def line_of_sight(hmap: np.ndarray, res: float, a: np.ndarray, b: np.ndarray, step: float) -> np.ndarray:
+    """True where the segment from ``a (..., 3)`` to ``b (..., 3)`` stays above the obstacle height
+    map ``hmap (ny, nx)`` (cell ``res`` m) at every ray-marching sample (``step`` m apart)."""
+    d = b - a
+    length = np.sqrt((d[..., 0] ** 2 + d[..., 1] ** 2))
+    n = max(2, int(math.ceil(float(length.max(initial=0.0)) / step)) + 1)
+    ny, nx = hmap.shape
+    ok = np.ones(a.shape[:-1], dtype=bool)
+    for s in np.linspace(0.0, 1.0, n)[1:-1]:
+        p = a + s * d
+        ix = np.clip((p[..., 0] / res).astype(np.intp), 0, nx - 1)
+        iy = np.clip((p[..., 1] / res).astype(np.intp), 0, ny - 1)
+        ok &= p[..., 2] >= hmap[iy, ix]
+    return ok
+
+
+def concentration_at(points: np.ndarray, pos: np.ndarray, sigma: np.ndarray, ppm_center: float,
+                     sigma0: float, hmap: np.ndarray | None = None, res: float = 0.05,
+                     cutoff: float = 5.0, los_step: float = 0.05, chunk: int = 4096) -> np.ndarray:  # fmt: skip
+    """Exact filament sum (ppm) at ``points (N, 3)`` from filaments ``pos (M, 3)``, ``sigma (M,)``:
+    filaments within ``cutoff·σ`` and, when ``hmap`` is given, in line of sight. The dense reference
+    (slow: O(N·M)); the fields store grids made by :func:`splat_grid`."""
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    out = np.zeros(len(points))
+    if len(pos) == 0:
+        return out
+    amp = peak_ppm(sigma, ppm_center, sigma0)
+    inv2s2 = 1.0 / (2.0 * sigma**2)
+    for i in range(0, len(points), max(1, chunk // max(1, len(pos) // 256 + 1))):
+        p = points[i : i + chunk]
+        d = p[:, None, :] - pos[None, :, :]
+        r2 = np.einsum("nmk,nmk->nm", d, d)
+        c = amp[None, :] * np.exp(-r2 * inv2s2[None, :])
+        c[r2 > (cutoff * sigma[None, :]) ** 2] = 0.0
+        if hmap is not None and hmap.any():
+            near = c > 0
+            if near.any():
+                ni, mi = np.nonzero(near)
+                ok = line_of_sight(hmap, res, pos[mi], p[ni], los_step)
+                c[ni[~ok], mi[~ok]] = 0.0
+        out[i : i + len(p)] = c.sum(axis=1)
+    return out
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """A regular grid of sample points: cell centres ``xs (nx,)``, ``ys (ny,)`` and levels ``zs (nz,)``."""
+
+    xs: np.ndarray
+    ys: np.ndarray
+    zs: np.ndarray
+
+    @classmethod
+    def make(cls, size: tuple[float, float], cell: float, zs: Sequence[float]) -> "GridSpec":
+        ny, nx = grid_shape(size, cell)
+        return cls((np.arange(nx) + 0.5) * cell, (np.arange(ny) + 0.5) * cell, np.asarray(zs, dtype=float))
+
+    @property
+    def cell(self) -> float:
+        return float(self.xs[1] - self.xs[0]) if len(self.xs) > 1 else float(2 * self.xs[0])
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return len(self.zs), len(self.ys), len(self.xs)
+
+
+class GridSplatter:
+    """Concentration of a filament population on a :class:`GridSpec`, ``(nz, ny, nx)`` ppm.
+
+    Filaments far from every obstacle (more than ``cutoff·σ`` from the nearest obstacle cell) are
+    summed with a separable Gaussian (one matrix product); the others are summed explicitly over
+    their ``cutoff·σ`` window with the line-of-sight test. Grid points inside obstacles are 0.
+    """
+
+    def __init__(self, grid: GridSpec, hmap: np.ndarray, res: float, ppm_center: float, sigma0: float,
+                 cutoff: float = 5.0, los_step: float = 0.05):  # fmt: skip
+        self.grid, self.hmap, self.res = grid, hmap, res
+        self.ppm_center, self.sigma0, self.cutoff, self.los_step = ppm_center, sigma0, cutoff, los_step
+        self.has_obstacles = bool(hmap.any())
+        # distance (m) from each fine cell to the nearest obstacle cell
+        self.dist = (
+            ndimage.distance_transform_edt(hmap <= 0) * res if self.has_obstacles else None
+        )
+        # grid points inside obstacles
+        ny, nx = hmap.shape
+        ix = np.clip((grid.xs / res).astype(np.intp), 0, nx - 1)
+        iy = np.clip((grid.ys / res).astype(np.intp), 0, ny - 1)
+        top = hmap[np.ix_(iy, ix)]  # (gy, gx)
+        self.solid = grid.zs[:, None, None] < top[None, :, :]
+
+    def __call__(self, pos: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+        g = self.grid
+        nz, ny, nx = g.shape
+        out = np.zeros((nz, ny, nx))
+        if len(pos) == 0:
+            return out.astype(np.float32)
+        amp = peak_ppm(sigma, self.ppm_center, self.sigma0)
+        if self.has_obstacles:
+            rn, cn = self.dist.shape
+            ix = np.clip((pos[:, 0] / self.res).astype(np.intp), 0, cn - 1)
+            iy = np.clip((pos[:, 1] / self.res).astype(np.intp), 0, rn - 1)
+            near = self.dist[iy, ix] < self.cutoff * sigma + self.res
+        else:
+            near = np.zeros(len(pos), dtype=bool)
+        far = ~near
+        if far.any():
+            p, s, a = pos[far], sigma[far], amp[far]
+            inv = 1.0 / (2.0 * s**2)
+            gx = np.exp(-((g.xs[None, :] - p[:, :1]) ** 2) * inv[:, None])  # (F, nx)
+            gy = np.exp(-((g.ys[None, :] - p[:, 1:2]) ** 2) * inv[:, None])  # (F, ny)
+            gz = np.exp(-((g.zs[None, :] - p[:, 2:3]) ** 2) * inv[:, None]) * a[:, None]  # (F, nz)
+            zy = (gz[:, :, None] * gy[:, None, :]).reshape(len(p), nz * ny)
+            out += (zy.T @ gx).reshape(nz, ny, nx)
+        if near.any():
+            self._explicit(out, pos[near], sigma[near], amp[near])
+        out[self.solid] = 0.0
+        return out.astype(np.float32)
+
+    def _explicit(self, out: np.ndarray, pos: np.ndarray, sigma: np.ndarray, amp: np.ndarray) -> None:
+        g = self.grid
+        nz, ny, nx = g.shape
+        cell = g.cell
+        order = np.argsort(sigma)
+        chunk = 128
+        for k in range(0, len(order), chunk):
+            sel = order[k : k + chunk]
+            p, s, a = pos[sel], sigma[sel], amp[sel]
+            r = int(math.ceil(self.cutoff * float(s.max()) / cell))
+            offs = np.arange(-r, r + 1)
+            cx = np.round(p[:, 0] / cell - 0.5).astype(np.intp)
+            cy = np.round(p[:, 1] / cell - 0.5).astype(np.intp)
+            ixs = cx[:, None] + offs[None, :]  # (F, W)
+            iys = cy[:, None] + offs[None, :]
+            vx = (ixs >= 0) & (ixs < nx)
+            vy = (iys >= 0) & (iys < ny)
+            ixc = np.clip(ixs, 0, nx - 1)
+            iyc = np.clip(iys, 0, ny - 1)
+            X = g.xs[ixc][:, None, :]  # (F, 1, W)
+            Y = g.ys[iyc][:, :, None]  # (F, W, 1)
+            W = len(offs)
+            for iz, z in enumerate(g.zs):
+                d2 = (X - p[:, None, None, 0]) ** 2 + (Y - p[:, None, None, 1]) ** 2 + (z - p[:, 2]) [:, None, None] ** 2
+                c = a[:, None, None] * np.exp(-d2 / (2.0 * s[:, None, None] ** 2))
+                valid = vy[:, :, None] & vx[:, None, :] & (d2 <= (self.cutoff * s[:, None, None]) ** 2)
+                fi, wy, wx = np.nonzero(valid)
+                if len(fi) == 0:
+                    continue
+                tgt = np.stack(
+                    [g.xs[ixc[fi, wx]], g.ys[iyc[fi, wy]], np.full(len(fi), z)], axis=1
+                )
+                ok = line_of_sight(self.hmap, self.res, p[fi], tgt, self.los_step)
+                fi, wy, wx = fi[ok], wy[ok], wx[ok]
+                np.add.at(out[iz], (iyc[fi, wy], ixc[fi, wx]), c[fi, wy, wx])
+            del W

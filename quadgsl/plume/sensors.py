@@ -1,0 +1,244 @@
+"""Sensor models: MOX (Figaro, as GADEN models them), PID, NDIR CO2 (COZIR-like) and a 2-D
+ultrasonic anemometer.
+
+Every sensor samples a :class:`quadgsl.plume.field.Field` (anything with ``concentration(points,
+t)`` and ``wind(points, t)``) at a pose: ``position (3,)`` m in the world frame and ``rotation
+(3, 3)`` whose columns are the sensor's x, y, z axes in the world frame (MuJoCo's ``site_xmat``
+reshaped to 3x3). A sensor measures at its own rate: ``sample(t, ...)`` takes a new measurement
+when ``t`` reaches the next tick of its clock (``k / rate_hz``) and otherwise returns the last
+reading (a zero-order hold). Noise comes only from the generator given to ``reset(rng)``.
+
+Dynamics use the elapsed time between measurements, so a sensor sampled slower than its rate
+still integrates correctly (the first-order filter ``α = Δt / (τ + Δt)`` of GADEN).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from quadgsl import QuadgslError
+
+
+class Sampled(Protocol):
+    def concentration(self, points: np.ndarray, t: float) -> np.ndarray: ...
+
+    def wind(self, points: np.ndarray, t: float) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class MoxModel:
+    """A Figaro MOX sensor's response: ``RS/R0 = A · C^B`` (C in ppm), capped at the clean-air ratio."""
+
+    name: str
+    a: float
+    b: float
+    clean_air_ratio: float
+    r0: float  # ohm
+    tau_rise: float  # s
+    tau_decay: float  # s
+
+
+#: TGS2620 on ethanol (GADEN's simulated_mox_sensor table; see REFERENCES.md).
+TGS2620 = MoxModel("TGS2620", a=62.32, b=-0.7155, clean_air_ratio=21.0, r0=3000.0, tau_rise=2.96, tau_decay=15.71)
+
+
+class _Clocked:
+    """Zero-order-hold sampling at ``rate_hz`` on the clock ticks ``k / rate_hz``."""
+
+    rate_hz: float
+
+    def _init_clock(self) -> None:
+        self._last_t: float | None = None
+        self._next_t = -math.inf
+        self._reading: Any = None
+
+    def _due(self, t: float) -> bool:
+        return t >= self._next_t - 1e-9
+
+    def _advance(self, t: float) -> float:
+        """Register a measurement at ``t``; returns the elapsed time since the previous one (s)."""
+        dt = 0.0 if self._last_t is None else max(0.0, t - self._last_t)
+        self._last_t = t
+        self._next_t = (math.floor(t * self.rate_hz + 1e-6) + 1) / self.rate_hz
+        return dt
+
+
+def _point(position: np.ndarray) -> np.ndarray:
+    p = np.asarray(position, dtype=np.float64).reshape(-1)
+    if p.shape != (3,) or not np.all(np.isfinite(p)):
+        raise QuadgslError(f"sensor position must be 3 finite numbers, got {position!r}")
+    return p.reshape(1, 3)
+
+
+@dataclass
+class MoxSensor(_Clocked):
+    """Metal-oxide gas sensor: reading = resistance RS (ohm). Falls when gas arrives (τ_rise) and
+    recovers more slowly (τ_decay); the steady response is ``R0 · min(clean, A · C^B)``."""
+
+    model: MoxModel = TGS2620
+    rate_hz: float = 10.0  # GADEN's MOX sampling rate
+    noise_rel: float = 0.01  # relative std of the resistance read-out noise (ADC + heater drift)
+
+    def __post_init__(self) -> None:
+        self.reset(np.random.default_rng(0))
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+        self._init_clock()
+        self._ratio = self.model.clean_air_ratio  # filtered RS/R0, starts in clean air
+
+    def steady_ratio(self, ppm: float) -> float:
+        """RS/R0 after a long exposure to ``ppm``."""
+        m = self.model
+        if ppm <= 0:
+            return m.clean_air_ratio
+        return min(m.clean_air_ratio, m.a * ppm**m.b)
+
+    def sample(self, t: float, position: np.ndarray, rotation: np.ndarray, field: Sampled) -> float:
+        if self._due(t):
+            dt = self._advance(t)
+            c = float(field.concentration(_point(position), t)[0])
+            target = self.steady_ratio(c)
+            tau = self.model.tau_rise if target < self._ratio else self.model.tau_decay
+            alpha = dt / (tau + dt)
+            self._ratio += alpha * (target - self._ratio)
+            r = self.model.r0 * self._ratio
+            self._reading = float(r * (1.0 + self.noise_rel * self.rng.standard_normal()))
+        return self._reading
+
+
+@dataclass
+class PidSensor(_Clocked):
+    """Photo-ionisation detector: fast, linear, reading in ppm (never negative)."""
+
+    rate_hz: float = 10.0  # a typical PID logging rate
+    tau: float = 0.1  # s: PIDs respond within a fraction of a second
+    noise_ppm: float = 0.02  # ppm std: ppb-class instruments
+
+    def __post_init__(self) -> None:
+        self.reset(np.random.default_rng(0))
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+        self._init_clock()
+        self._level = 0.0
+
+    def sample(self, t: float, position: np.ndarray, rotation: np.ndarray, field: Sampled) -> float:
+        if self._due(t):
+            dt = self._advance(t)
+            c = float(field.concentration(_point(position), t)[0])
+            self._level += dt / (self.tau + dt) * (c - self._level) if dt > 0 else (c - self._level)
+            self._reading = max(0.0, self._level + self.noise_ppm * float(self.rng.standard_normal()))
+        return self._reading
+
+
+@dataclass
+class Co2Sensor(_Clocked):
+    """NDIR CO2 sensor like the paper's COZIR: reading = ambient background + plume excess (ppm),
+    noise ~10 ppm, fast rate, integer ppm output."""
+
+    rate_hz: float = 10.0  # COZIR high-speed streaming (the paper: "high measurement frequency")
+    tau: float = 0.5  # s: a short digital filter of the optical cell
+    noise_ppm: float = 10.0  # the paper: noise below 10 ppm
+    background_ppm: float = 420.0  # outdoor-like ambient CO2; the field stores the excess only
+    resolution_ppm: float = 1.0  # COZIR reports whole ppm
+
+    def __post_init__(self) -> None:
+        self.reset(np.random.default_rng(0))
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+        self._init_clock()
+        self._level: float | None = None
+
+    def sample(self, t: float, position: np.ndarray, rotation: np.ndarray, field: Sampled) -> float:
+        if self._due(t):
+            dt = self._advance(t)
+            c = float(field.concentration(_point(position), t)[0])
+            if self._level is None:
+                self._level = c
+            else:
+                self._level += dt / (self.tau + dt) * (c - self._level)
+            raw = self.background_ppm + self._level + self.noise_ppm * float(self.rng.standard_normal())
+            self._reading = max(0.0, round(raw / self.resolution_ppm) * self.resolution_ppm)
+        return self._reading
+
+
+@dataclass(frozen=True)
+class WindReading:
+    """A 2-D anemometer reading in the sensor frame: ``speed`` (m/s) and ``direction`` (rad, the
+    direction the air moves *towards*, counter-clockwise from the sensor's x axis)."""
+
+    speed: float
+    direction: float
+
+    @property
+    def upwind(self) -> float:
+        """Where the wind comes from (rad, sensor frame), in (−π, π]."""
+        return math.atan2(-math.sin(self.direction), -math.cos(self.direction))
+
+    @property
+    def vector(self) -> np.ndarray:
+        """``(2,)`` wind in the sensor's horizontal plane (m/s)."""
+        return np.array([self.speed * math.cos(self.direction), self.speed * math.sin(self.direction)])
+
+    def to_world(self, rotation: np.ndarray) -> np.ndarray:
+        """``(2,)`` world-frame (x, y) wind, assuming the sensor plane is level (the body PID keeps it so)."""
+        r = np.asarray(rotation, dtype=float).reshape(3, 3)
+        v = r[:, 0] * self.vector[0] + r[:, 1] * self.vector[1]
+        return v[:2]
+
+
+@dataclass
+class Anemometer(_Clocked):
+    """2-D ultrasonic anemometer (like the paper's PR-3003): measures the wind projected onto the
+    sensor's own x-y plane, so a tilted body reads a distorted wind. Gaussian noise on speed and
+    direction."""
+
+    rate_hz: float = 20.0  # GADEN's anemometer rate
+    noise_speed: float = 0.01  # m/s std (GADEN)
+    noise_direction: float = 0.1  # rad std (GADEN)
+
+    def __post_init__(self) -> None:
+        self.reset(np.random.default_rng(0))
+
+    def reset(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+        self._init_clock()
+
+    def sample(self, t: float, position: np.ndarray, rotation: np.ndarray, field: Sampled) -> WindReading:
+        if self._due(t):
+            self._advance(t)
+            w = np.asarray(field.wind(_point(position), t), dtype=float).reshape(3)
+            r = np.asarray(rotation, dtype=float).reshape(3, 3)
+            ws = r.T @ w  # world wind in the sensor frame
+            speed = math.hypot(ws[0], ws[1])
+            direction = math.atan2(ws[1], ws[0])
+            speed = max(0.0, speed + self.noise_speed * float(self.rng.standard_normal()))
+            direction += self.noise_direction * float(self.rng.standard_normal())
+            direction = math.atan2(math.sin(direction), math.cos(direction))
+            self._reading = WindReading(speed, direction)
+        return self._reading
+
+
+def make_sensor(kind: str, **kwargs: Any) -> Any:
+    """A sensor by name: ``mox`` | ``pid`` | ``co2`` | ``anemometer``."""
+    kinds = {"mox": MoxSensor, "pid": PidSensor, "co2": Co2Sensor, "anemometer": Anemometer}
+    if kind not in kinds:
+        raise QuadgslError(f"unknown sensor {kind!r} (one of {', '.join(kinds)})")
+    return kinds[kind](**kwargs)
+
+
+def gas_sensor_for(gas: str, **kwargs: Any) -> Any:
+    """The natural gas sensor for a scenario's gas: CO2 → NDIR, otherwise a PID (ppm)."""
+    return Co2Sensor(**kwargs) if gas == "co2" else PidSensor(**kwargs)
+
+
+__all__ = [
+    "Anemometer", "Co2Sensor", "MoxModel", "MoxSensor", "PidSensor", "TGS2620", "WindReading",
+    "gas_sensor_for", "make_sensor",
+]  # fmt: skip
