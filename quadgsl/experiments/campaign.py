@@ -187,20 +187,20 @@ def run_grid_episode(setup: Any, seed: int = 0) -> dict[str, Any]:
     _, policy_rng = rng.spawn(2)
     cfg = setup.cfg
     obs_cfg = _obs_config_of(setup)
-    env = GridEnv([setup.maps], 1, np.random.default_rng(seed), EnvConfig(max_steps=cfg.max_steps),
+    env = GridEnv([setup.maps], 1, np.random.default_rng(seed), EnvConfig(speed=cfg.speed, max_steps=cfg.max_steps),
                   obs_cfg, transforms=False, autoreset=False)
     env.reset_envs([0], [0], [0], np.array([setup.start_cell]), [cfg.launch_offset_s])
     _reset_policy(setup.policy, policy_rng, setup)
     from quadgsl.sim.mission import is_success_cell
 
     reason, steps, grid_len = "", 0, 0.0
-    obs = env.observe()
     collision = False
     if is_success_cell(setup.start_cell, setup.source_cell):
         reason = "success"
     while not reason:
-        a = int(policy_act(setup.policy, obs[0], setup, env=env))
-        obs, _, term, trunc, info = env.step(np.array([a]))
+        cell = (int(env.pos[0, 0]), int(env.pos[0, 1]))
+        a = policy_act(setup.policy, cell, float(env.t[0]), float(env.last_conc[0]), env.last_wind[0], setup)
+        _, _, term, trunc, info = env.step(np.array([a]), observe=False)
         steps += 1
         if info["collision"][0]:
             collision, reason = True, "collision"
@@ -226,7 +226,7 @@ def run_grid_episode(setup: Any, seed: int = 0) -> dict[str, Any]:
 def _obs_config_of(setup: Any):
     from quadgsl.search.obs import ObsConfig
 
-    cfg = getattr(setup.policy, "obs_config", None)
+    cfg = getattr(setup.policy, "obs_cfg", None)
     return cfg if isinstance(cfg, ObsConfig) else ObsConfig()
 
 

@@ -59,8 +59,9 @@ class MissionConfig:
     max_steps: int = 450
     #: Simulated-time cap (s): 450 cells at ~3 s each plus margin; ends hopeless missions.
     time_limit_s: float = 1800.0
-    #: Walking speed command (m/s): a safe trot speed for this small robot on rough ground.
-    speed: float = 0.25
+    #: Walking speed command (m/s): the grid environment's speed (EnvConfig.speed), so the plume
+    #: evolves alike between decisions in both; also the gait's lateral limit.
+    speed: float = 0.2
     #: Position gain (1/s) of the approach: speed = min(speed, k·distance), slows down near a centre.
     position_gain: float = 2.5
     #: Minimum speed (m/s) on the approach so the gait never stalls short of the target.
@@ -82,6 +83,8 @@ class MissionConfig:
     fall_tilt: float = 1.05
     #: ... or trunk centre height above the local ground (m) below this (belly on the ground).
     fall_height: float = 0.07
+    #: Observation window (cells) the mission expects of a DQN policy; None = the policy's own.
+    window: int | None = None
     #: Impose rough ground (the scenario format's default ``[terrain]`` bumps over the whole map) on
     #: a scenario that has no ``[terrain]`` table, so that held-out maps are rugged too.
     rough_default: bool = False
@@ -91,12 +94,12 @@ class MissionConfig:
     #: sway on the trot has a period of ~0.6 s (two 0.3 s gait periods, measured), which is not
     #: distance travelled (:func:`path_length`).
     path_smoothing_s: float = 0.6
-    #: Video: simulated seconds per video second (a 2-minute mission → a 30 s clip).
-    video_speedup: float = 4.0
-    #: Video frame rate (frames per video second).
-    video_fps: int = 30
+    #: Video: simulated seconds per video second (a 2-minute mission → a 24 s clip).
+    video_speedup: float = 5.0
+    #: Video frame rate (frames per video second): 4 frames per simulated second at 5x, ~70 ms each.
+    video_fps: int = 20
     #: Most filaments drawn per frame (subsampled): keeps rendering fast.
-    video_max_filaments: int = 400
+    video_max_filaments: int = 300
     #: Trajectory points drawn per frame (the most recent ones, subsampled).
     video_trail_points: int = 200
 
@@ -545,6 +548,9 @@ def run_mission(
     ``seed`` drives the sensor noise and any policy randomness (same seed → same result);
     ``video``: an MP4 path (plume filaments, source marker, trunk trail drawn into the scene);
     ``progress``: a tqdm bar over decisions on stderr."""
+    from quadgsl import ensure_gl_backend
+
+    ensure_gl_backend()  # before mujoco's first import: it picks the GL backend then
     from quadgsl.robot.world import build_world
 
     cfg = setup.cfg
@@ -563,9 +569,9 @@ def run_mission(
     enose_id, anemo_id = world.site_id("enose"), world.site_id("anemometer")
     data = world.data
     gas_sensor, anemometer = make_sensors(setup.scenario, sensor_rng)
+    sampled = FoldedField(fld, t_loop0, duration)
     gas_clock = _SensorClock(gas_sensor, 10.0)
     wind_clock = _SensorClock(anemometer, 20.0)
-    builder = make_observation_builder(setup)
     policy = setup.policy
     _reset_policy(policy, policy_rng, setup)
 
@@ -599,18 +605,19 @@ def run_mission(
         nonlocal next_log, fell
         body.step(command)
         t = t_launch + body.dt
-        tf = field_time(t, cfg.launch_offset_s, t_loop0, duration)
+        t_abs = cfg.launch_offset_s + t  # monotonic field-clock time for the sensors
+        tf = sampled.fold(t_abs)
         xyz = data.xpos[world.trunk_body_id]
         near = float(np.hypot(xyz[0] - target_xy[0], xyz[1] - target_xy[1])) <= cfg.reading_radius
         if gas_clock.due(t):
             pos = data.site_xpos[enose_id].copy()
-            val = gas_reading(gas_sensor, tf, pos, data.site_xmat[enose_id].reshape(3, 3), fld)
+            val = gas_reading(gas_sensor, t_abs, pos, data.site_xmat[enose_id].reshape(3, 3), sampled)
             gas_clock.advance(t)
             if val is not None:
                 s_t.append(t), s_gas.append(val), s_xyz.append(pos), s_near.append(near)
         if wind_clock.due(t):
             R = data.site_xmat[anemo_id].reshape(3, 3)
-            wv = wind_reading(anemometer, tf, data.site_xpos[anemo_id].copy(), R, fld)
+            wv = wind_reading(anemometer, t_abs, data.site_xpos[anemo_id].copy(), R, sampled)
             wind_clock.advance(t)
             if wv is not None:
                 w_vals.append(wv), w_near.append(near)
@@ -648,7 +655,6 @@ def run_mission(
     cell = setup.start_cell
     gas, wind = take_reading()
     cells, cell_t, cell_gas, cell_wind, actions = [cell], [0.0], [gas], [wind], []
-    record_observation(builder, cell, 0.0, gas, wind, setup)
     grid_len = 0.0
     reason = ""
     bar = None
@@ -671,8 +677,7 @@ def run_mission(
             if t >= cfg.time_limit_s:
                 reason = "time_limit"
                 break
-            obs = build_observation(builder, cell, t, setup)
-            a = int(policy_act(policy, obs, setup))
+            a = policy_act(policy, cell, t, gas, wind, setup)
             if not 0 <= a < 8:
                 raise QuadgslError(f"policy {setup.policy_spec!r} returned heading {a}, expected 0..7")
             actions.append(a)
@@ -706,7 +711,6 @@ def run_mission(
             grid_len += _grid_step_length(a) * cfg.cell
             gas, wind = take_reading()
             cells.append(cell), cell_t.append(t), cell_gas.append(gas), cell_wind.append(wind)
-            record_observation(builder, cell, t, gas, wind, setup)
     finally:
         if bar is not None:
             bar.close()
@@ -748,66 +752,74 @@ def run_mission(
 # ----------------------------------------------------------------------------------------------
 
 
+class FoldedField:
+    """A field seen through the mission clock: time ``t`` (s, monotonic from the field's start) is
+    folded by :func:`field_time`'s rule (``loop_start`` = the grid maps' ``warmup_s``), so the sensors
+    (whose clocks need monotonic time) and the grid environment read the same frames."""
+
+    def __init__(self, fld: Any, loop_start_s: float, duration_s: float):
+        self.field, self.loop_start_s, self.duration_s = fld, float(loop_start_s), float(duration_s)
+
+    def fold(self, t: float) -> float:
+        return field_time(t, 0.0, self.loop_start_s, self.duration_s)
+
+    def concentration(self, points: np.ndarray, t: float) -> np.ndarray:
+        return self.field.concentration(points, self.fold(float(t)))
+
+    def wind(self, points: np.ndarray, t: float) -> np.ndarray:
+        return self.field.wind(points, self.fold(float(t)))
+
+
 def make_sensors(scenario: Any, rng: np.random.Generator) -> tuple[Any, Any]:
-    """``(gas_sensor, anemometer)`` for the scenario's gas (CO2 → NDIR, else PID), reset with ``rng``."""
+    """``(gas_sensor, anemometer)`` of the plume area for the scenario's gas (CO2 → NDIR COZIR-like,
+    otherwise a PID), reset with generators spawned from ``rng``."""
     from quadgsl.plume import sensors
 
     gas = getattr(getattr(scenario, "source", None), "gas", "ethanol")
     g_rng, a_rng = rng.spawn(2)
-    gas_sensor = sensors.CO2Sensor() if gas == "co2" else sensors.PIDSensor()
+    gas_sensor = sensors.gas_sensor_for(gas)
     anemometer = sensors.Anemometer()
     gas_sensor.reset(g_rng)
     anemometer.reset(a_rng)
     return gas_sensor, anemometer
 
 
-def gas_reading(sensor: Any, t_field: float, position: np.ndarray, rotation: np.ndarray, fld: Any) -> float | None:
-    """The gas sensor's reading as the concentration *above background* (ppm) the policies were
-    trained on, or None when the sensor produced no sample."""
-    r = sensor.sample(t_field, position, rotation, fld)
+def gas_reading(sensor: Any, t: float, position: np.ndarray, rotation: np.ndarray, fld: Any) -> float | None:
+    """The gas sensor's reading at a site pose as the concentration *above background* (ppm) — the
+    quantity the policies were trained on (an NDIR CO2 reading minus its ambient ``background_ppm``,
+    the calibration a deployed robot does in clean air)."""
+    r = sensor.sample(t, position, rotation, fld)
     if r is None:
         return None
-    value = float(getattr(r, "ppm", getattr(r, "value", r)))
-    return value - float(getattr(sensor, "background_ppm", 0.0))
+    return float(r) - float(getattr(sensor, "background_ppm", 0.0))
 
 
-def wind_reading(sensor: Any, t_field: float, position: np.ndarray, rotation: np.ndarray, fld: Any) -> np.ndarray | None:
-    """The anemometer's reading as a world-frame horizontal wind vector ``(2,)`` m/s."""
-    r = sensor.sample(t_field, position, rotation, fld)
+def wind_reading(sensor: Any, t: float, position: np.ndarray, rotation: np.ndarray, fld: Any) -> np.ndarray | None:
+    """The anemometer's reading at a site pose as a world-frame horizontal wind ``(2,)`` m/s."""
+    r = sensor.sample(t, position, rotation, fld)
     if r is None:
         return None
-    v = np.asarray(getattr(r, "world", getattr(r, "vector", r)), dtype=float).reshape(-1)
-    return v[:2].copy()
+    return np.asarray(r.to_world(rotation), dtype=float).reshape(2)
 
 
 def _make_policy(spec: str, maps: Any, cfg: MissionConfig) -> Any:
-    from quadgsl.search.baselines import make_baseline
+    """The deployment policy (``quadgsl.search.policies.make_policy``), its window checked."""
+    from quadgsl.search.policies import make_policy
 
-    try:
-        return make_baseline(spec)
-    except QuadgslError:
-        raise
+    pol = make_policy(spec)
+    window = getattr(getattr(pol, "obs_cfg", None), "window", None)
+    if cfg.window is not None and window is not None and window != cfg.window:
+        raise QuadgslError(
+            f"policy {spec!r} was trained on a {window}x{window} observation window; this mission "
+            f"expects {cfg.window}x{cfg.window} (MissionConfig.window)"
+        )
+    return pol
 
 
 def _reset_policy(policy: Any, rng: np.random.Generator, setup: MissionSetup) -> None:
-    policy.reset(setup.occupancy, rng, setup.cfg.cell)
+    policy.reset(setup.occupancy, setup.cfg.cell, rng)
 
 
-def make_observation_builder(setup: MissionSetup) -> Any:
-    return {"records": []}
-
-
-def record_observation(builder: Any, cell: tuple[int, int], t: float, gas: float, wind: np.ndarray, setup: MissionSetup) -> None:
-    builder["records"].append((cell, t, gas, np.asarray(wind, dtype=float)))
-
-
-def build_observation(builder: Any, cell: tuple[int, int], t: float, setup: MissionSetup) -> Any:
-    return builder["records"][-1]
-
-
-def policy_act(policy: Any, obs: Any, setup: MissionSetup, env: Any = None) -> int:
-    if env is not None:
-        i = 0
-        return policy.act(tuple(int(v) for v in env.pos[i]), float(env.last_conc[i]), env.last_wind[i])
-    cell, _, gas, wind = obs
-    return policy.act(cell, gas, wind)
+def policy_act(policy: Any, cell: tuple[int, int], t: float, gas: float, wind: np.ndarray, setup: MissionSetup) -> int:
+    """The policy's heading from the reading recorded for ``cell`` (given at the cell centre)."""
+    return int(policy.act(cell_centre(cell, setup.cfg.cell), float(t), float(gas), np.asarray(wind, dtype=float)))

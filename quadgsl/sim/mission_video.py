@@ -34,7 +34,8 @@ class MissionVideoStyle:
     #: Camera elevation (deg, negative looks down): steep enough to see the trail and the plume.
     camera_elevation: float = -42.0
     filament_radius: float = 0.03  # m: a visible dot at 3 m, small enough not to hide the robot
-    filament_rgba: tuple[float, float, float, float] = (0.2, 0.9, 0.3, 0.45)  # the paper's green cloud
+    #: The paper's green point cloud; opaque: translucent spheres cost ~70 % more render time.
+    filament_rgba: tuple[float, float, float, float] = (0.3, 0.95, 0.35, 1.0)
     source_radius: float = 0.08  # m
     source_rgba: tuple[float, float, float, float] = (0.9, 0.1, 0.1, 1.0)
     pole_height: float = 1.0  # m: above the 0.6 m blocks
@@ -68,7 +69,8 @@ class MissionVideo:
 
     def _draw(self, scene: Any, data: Any) -> None:
         s = self.style
-        fil = np.asarray(self.field.filaments(self._tf), dtype=float).reshape(-1, 4)
+        draw = getattr(self.field, "filaments", None)  # a test field may have no filaments
+        fil = np.asarray(draw(self._tf), dtype=float).reshape(-1, 4) if draw else np.zeros((0, 4))
         if len(fil) > self.cfg.video_max_filaments:
             fil = fil[np.linspace(0, len(fil) - 1, self.cfg.video_max_filaments).astype(int)]
         self._add_points(scene, self.source[None, :], s.source_radius, s.source_rgba)
