@@ -11,7 +11,9 @@ import argparse
 def register(subparsers: argparse._SubParsersAction) -> None:
     _register_sweep(subparsers)
     # ---- campaign: the end-to-end campaign command is registered here (campaign engineer) ----
-    # _register_campaign(subparsers)   # uses quadgsl.experiments.executor.run_tasks
+    from quadgsl.experiments.campaign import add_campaign_parser
+
+    add_campaign_parser(subparsers)
 
 
 # ---------------------------------------------------------------------------------------- sweep

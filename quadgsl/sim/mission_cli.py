@@ -182,3 +182,9 @@ def _print_summary(m: dict[str, Any], files: dict[str, str]) -> None:
     )
     for kind, path in files.items():
         print(f"  {kind:13s} {path}")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``run`` and ``demo`` (called by :func:`quadgsl.sim.cli.register`)."""
+    add_run_parser(subparsers)
+    add_demo_parser(subparsers)
