@@ -129,6 +129,36 @@ def _slice(frame: CsvFrame, height: float | None) -> np.ndarray:
     return np.abs(z - lev) <= 0.5 * dz + 1e-9
 
 
+def _barycentric(pts: np.ndarray, q: np.ndarray):
+    """Delaunay triangulation of ``pts (N, 2)`` and the barycentric weights of the queries
+    ``q (M, 2)`` inside it: ``(inside (M,) bool, vertex ids (K, 3), weights (K, 3))``, or None for
+    degenerate layouts. (matplotlib's trapezoid-map finder: fast and robust when queries sit
+    exactly on data points or edges, where scipy's ``find_simplex`` can be very slow.)"""
+    import matplotlib.tri as mtri
+
+    try:
+        tri = mtri.Triangulation(pts[:, 0], pts[:, 1])
+        simp = np.asarray(tri.get_trifinder()(q[:, 0], q[:, 1]))
+    except (ValueError, RuntimeError):  # collinear or duplicate points
+        return None
+    inside = simp >= 0
+    ids = tri.triangles[simp[inside]]
+    a, b, c = pts[ids[:, 0]], pts[ids[:, 1]], pts[ids[:, 2]]
+    p = q[inside]
+    det = (b[:, 1] - c[:, 1]) * (a[:, 0] - c[:, 0]) + (c[:, 0] - b[:, 0]) * (a[:, 1] - c[:, 1])
+    ok = np.abs(det) > 1e-15
+    det = np.where(ok, det, 1.0)
+    w0 = ((b[:, 1] - c[:, 1]) * (p[:, 0] - c[:, 0]) + (c[:, 0] - b[:, 0]) * (p[:, 1] - c[:, 1])) / det
+    w1 = ((c[:, 1] - a[:, 1]) * (p[:, 0] - c[:, 0]) + (a[:, 0] - c[:, 0]) * (p[:, 1] - c[:, 1])) / det
+    bary = np.stack([w0, w1, 1 - w0 - w1], 1)
+    if not ok.all():  # flat triangles: nearest instead
+        keep = np.nonzero(inside)[0][ok]
+        inside = np.zeros(len(q), bool)
+        inside[keep] = True
+        ids, bary = ids[ok], bary[ok]
+    return inside, ids, bary
+
+
 def read_openfoam_series(
     source: str | Path | Sequence[str | Path],
     cell: float,
@@ -145,11 +175,11 @@ def read_openfoam_series(
     ``k·dt``. ``height``: keep the layer of CFD cell centres nearest this z (m) (None: all points,
     for 2-D data). ``origin``/``size``: the regular grid's SW corner and extent (m, CSV frame);
     default: the bounding box of the points grown by half the CFD spacing. ``method``: "linear"
-    (Delaunay barycentric, nearest outside the hull) or "nearest". ``max_distance``: grid cells
+    (barycentric in the Delaunay triangulation of the slice, nearest outside its hull) or "nearest". ``max_distance``: grid cells
     farther than this from every CFD cell centre are obstacles (default: the larger of ``cell`` and
     the CFD spacing). Returns a :class:`WindSeries` whose ``origin`` is ``origin``.
     """
-    from scipy.spatial import Delaunay, cKDTree
+    from scipy.spatial import cKDTree
 
     if not cell > 0 or not dt > 0:
         raise QuadgslError(f"wind CSV import: cell and dt must be positive, got {cell}, {dt}")
@@ -177,17 +207,7 @@ def read_openfoam_series(
     mask = (dist > limit).reshape(ny, nx)
     weights = None
     if method == "linear" and len(pts) >= 3:
-        try:
-            tri = Delaunay(pts)
-        except Exception:  # degenerate (collinear) layouts: fall back to nearest
-            tri = None
-        if tri is not None:
-            simp = tri.find_simplex(q)
-            inside = simp >= 0
-            T = tri.transform[simp[inside]]
-            b = np.einsum("nij,nj->ni", T[:, :2], q[inside] - T[:, 2])
-            bary = np.concatenate([b, 1 - b.sum(1, keepdims=True)], 1)
-            weights = (inside, tri.simplices[simp[inside]], bary)
+        weights = _barycentric(pts, q)
     u = np.zeros((len(files), ny, nx), np.float32)
     v = np.zeros_like(u)
     for k, f in enumerate(files):
