@@ -79,10 +79,6 @@ class MissionConfig:
     cell_timeout_s: float = 20.0
     #: Standing time (s) before launch: let the robot settle on the uneven ground.
     settle_s: float = 1.0
-    #: Fall: trunk tilt (rad) from upright beyond this (60°) ...
-    fall_tilt: float = 1.05
-    #: ... or trunk centre height above the local ground (m) below this (belly on the ground).
-    fall_height: float = 0.07
     #: Observation window (cells) the mission expects of a DQN policy; None = the policy's own.
     window: int | None = None
     #: Impose rough ground (the scenario format's default ``[terrain]`` bumps over the whole map) on
@@ -468,17 +464,6 @@ class _SensorClock:
             self.next_t = t + self.period
 
 
-def _tilt_and_yaw(R: np.ndarray) -> tuple[float, float, float, float]:
-    """``(tilt, roll, pitch, yaw)`` (rad) of a trunk-to-world rotation ``(3, 3)`` (ZYX Euler).
-    Scalar math: this runs every control period."""
-    r00, r10, r20, r21, r22 = float(R[0, 0]), float(R[1, 0]), float(R[2, 0]), float(R[2, 1]), float(R[2, 2])
-    tilt = math.acos(min(1.0, max(-1.0, r22)))
-    yaw = math.atan2(r10, r00)
-    pitch = math.asin(min(1.0, max(-1.0, -r20)))
-    roll = math.atan2(r21, r22)
-    return tilt, roll, pitch, yaw
-
-
 def path_length(xy: np.ndarray, window: int) -> float:
     """Length (m) of a logged path ``xy (N, 2)`` after a centred moving average over ``window``
     samples (the sway period): the trot's lateral sway is not distance travelled."""
@@ -496,44 +481,6 @@ def path_length(xy: np.ndarray, window: int) -> float:
 def _grid_step_length(a: int) -> float:
     dy, dx = HEADING_OFFSETS[a]
     return math.sqrt(2.0) if dx and dy else 1.0
-
-
-class _Body:
-    """The full-body robot stepped one control period at a time: the three-layer controller's servo
-    targets, then ``n`` physics steps. Uses :class:`quadgsl.sim.walk.Walker` when available."""
-
-    def __init__(self, world: Any, controller_config: Any = None):
-        import mujoco
-
-        from quadgsl.control.config import ControllerConfig
-        from quadgsl.control.controller import Controller, RobotState
-
-        self._mj = mujoco
-        self.world = world
-        self.config = controller_config or ControllerConfig()
-        self.controller = Controller(self.config, world.params)
-        self.dt = float(self.config.dt)
-        self.substeps = max(1, int(round(self.dt / world.timestep)))
-        self.state = RobotState()
-        self._gyro = world.sensor("imu_gyro")
-        self._vel = world.sensor("trunk_vel")
-        self.t = 0.0
-        self.physics_steps = 0
-        lim = self.config.limits
-        self.limits = (float(lim.max_vx), float(lim.max_vy))
-
-    def step(self, command: np.ndarray) -> None:
-        w, st = self.world, self.state
-        _, st.roll, st.pitch, _ = _tilt_and_yaw(w.data.xmat[w.trunk_body_id].reshape(3, 3))
-        st.gyro = self._gyro.copy()
-        st.velocity = self._vel.copy()
-        q = self.controller.step(self.t, st, command)
-        w.set_ctrl(q)
-        m, d, step = w.model, w.data, self._mj.mj_step
-        for _ in range(self.substeps):
-            step(m, d)
-        self.physics_steps += self.substeps
-        self.t += self.dt
 
 
 def run_mission(
@@ -565,7 +512,12 @@ def run_mission(
     terrain = terrain_for_scenario(setup.scenario, rough_default=cfg.rough_default)
     x0, y0 = setup.start_xy
     world = build_world(terrain, start=(x0, y0, 0.0), params=setup.robot_params)
-    body = _Body(world, controller_config)
+    from quadgsl.sim.walk import LOG_FIELDS, Walker
+
+    body = Walker(world, controller_config)  # falls: its WalkParams (trunk < 8 cm above ground or tilt > 60°)
+    i_roll, i_pitch, i_yaw = (LOG_FIELDS.index(k) for k in ("roll", "pitch", "yaw"))
+    lim = body.config.limits
+    limits = (float(lim.max_vx), float(lim.max_vy))
     enose_id, anemo_id = world.site_id("enose"), world.site_id("anemometer")
     data = world.data
     gas_sensor, anemometer = make_sensors(setup.scenario, sensor_rng)
@@ -621,14 +573,11 @@ def run_mission(
             wind_clock.advance(t)
             if wv is not None:
                 w_vals.append(wv), w_near.append(near)
-        if t >= next_log - 1e-9:  # log and fall check at log_hz (also while settling)
-            tilt, roll, pitch, yaw = _tilt_and_yaw(data.xmat[world.trunk_body_id].reshape(3, 3))
-            if t >= 0.0:
-                log_t.append(t), log_xyz.append(xyz.copy()), log_rpy.append((roll, pitch, yaw))
+        if t >= next_log - 1e-9 and t >= 0.0:
+            row = body.log.buf[body.log.n - 1]
+            log_t.append(t), log_xyz.append(xyz.copy()), log_rpy.append((row[i_roll], row[i_pitch], row[i_yaw]))
             next_log = t + log_period
-            ground = float(terrain.ground_height(np.array([xyz[0]]), np.array([xyz[1]]))[0])
-            if tilt > cfg.fall_tilt or xyz[2] - ground < cfg.fall_height:
-                fell = True
+        fell = fell or body.fallen
         if recorder is not None:
             recorder.maybe_capture(t, tf, log_xyz)
 
@@ -649,8 +598,9 @@ def run_mission(
         tick(zero, t)
         t += body.dt
     t = 0.0
-    _, roll0, pitch0, yaw0 = _tilt_and_yaw(data.xmat[world.trunk_body_id].reshape(3, 3))
-    log_t.append(0.0), log_xyz.append(data.xpos[world.trunk_body_id].copy()), log_rpy.append((roll0, pitch0, yaw0))
+    row = body.log.buf[body.log.n - 1]
+    log_t.append(0.0), log_xyz.append(data.xpos[world.trunk_body_id].copy())
+    log_rpy.append((row[i_roll], row[i_pitch], row[i_yaw]))
     next_log = log_period
     cell = setup.start_cell
     gas, wind = take_reading()
@@ -694,13 +644,13 @@ def run_mission(
             arrived = False
             while not fell:
                 xyz = data.xpos[world.trunk_body_id]
-                _, _, _, yaw = _tilt_and_yaw(data.xmat[world.trunk_body_id].reshape(3, 3))
+                yaw = float(body.log.buf[body.log.n - 1, i_yaw])
                 if np.hypot(xyz[0] - target_xy[0], xyz[1] - target_xy[1]) <= cfg.arrive_tolerance:
                     arrived = True
                     break
                 if t - t_cell > cfg.cell_timeout_s or t >= cfg.time_limit_s:
                     break
-                cmd = velocity_command(xyz[:2], yaw, target_xy, yaw_ref, cfg, body.limits)
+                cmd = velocity_command(xyz[:2], yaw, target_xy, yaw_ref, cfg, limits)
                 tick(cmd, t)
                 t += body.dt
             if not arrived:
@@ -722,7 +672,7 @@ def run_mission(
     res.reason = reason
     res.steps = len(actions)
     res.sim_seconds = float(t)
-    res.physics_steps = body.physics_steps
+    res.physics_steps = body.steps * body.substeps
     res.log_t = np.asarray(log_t, dtype=float)
     res.log_xyz = np.asarray(log_xyz, dtype=float).reshape(-1, 3)
     res.log_rpy = np.asarray(log_rpy, dtype=float).reshape(-1, 3)
