@@ -51,6 +51,9 @@ class RenderParams:
     reflections: bool = False
     #: Multisampling of the offscreen buffer: 0 (none) — the dominant cost on a software GL.
     offsamples: int = 0
+    #: x264 preset: "veryfast" encodes ~3x faster than ffmpeg's default "medium" at a smaller file
+    #: for these flat-shaded frames (measured 191 vs 64 frames/s at 640 x 480).
+    ffmpeg_preset: str = "veryfast"
     #: Extra geoms the scene can hold for callbacks (points of a plume, trajectory segments).
     max_geom: int = 12000
 
@@ -122,6 +125,7 @@ class VideoRecorder:
                 f"{model.vis.global_.offwidth}x{model.vis.global_.offheight}"
             )
         self.world = world
+        self.render_params = render_params
         self.width, self.height, self.fps = int(width), int(height), float(fps)
         model.vis.quality.offsamples = render_params.offsamples
         try:
@@ -214,7 +218,8 @@ class VideoRecorder:
             ffmpeg_ready()
             self._tmpdir = tempfile.mkdtemp(prefix="quadgsl_video_")
             self._tmp_file = Path(self._tmpdir) / "video.mp4"
-            self._writer = mediapy.VideoWriter(self._tmp_file, shape=(self.height, self.width), fps=self.fps)
+            self._writer = mediapy.VideoWriter(self._tmp_file, shape=(self.height, self.width), fps=self.fps,
+                                               ffmpeg_args=["-preset", self.render_params.ffmpeg_preset])
             self._writer.__enter__()
         return self._writer
 

@@ -1,0 +1,105 @@
+"""Bare physics speed: µs per ``mj_step`` and the real-time factor of the robot standing on
+(a) a flat map and (b) a rough map (128 x 128 bump heightfield, 20 wooden blocks).
+
+The servo targets hold the stance pose with small random perturbations (so the feet keep touching
+and slipping as in walking); nothing else runs in the loop. Other areas import
+``bare_step_speed(world, seconds)`` and ``bench_terrain(kind)`` to time their own loops on the same
+worlds (the controller adds the full-stack figure next to this one).
+
+    python benchmarks/bench_physics.py              # the README figure (~10 s)
+    python benchmarks/bench_physics.py --seconds 5  # quicker
+
+Prints a table and, as the last line, one JSON object.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+#: Size of the rough benchmark map (m): 6.35 m at 5 cm samples = a 128 x 128 heightfield.
+BENCH_SIZE = (6.35, 6.35)
+#: Number of blocks on the rough benchmark map.
+BENCH_BLOCKS = 20
+
+
+def bench_terrain(kind: str = "rough", seed: int = 0):
+    """The benchmark map: flat, or rough (peak 3 cm) with 20 blocks, the start (centre) kept clear."""
+    from quadgsl.terrain import TerrainSpec
+
+    spec = TerrainSpec(size=BENCH_SIZE, kind=kind, seed=seed)
+    if kind == "rough":
+        centre = (BENCH_SIZE[0] / 2, BENCH_SIZE[1] / 2, 0.8)
+        spec = spec.with_random_boxes(BENCH_BLOCKS, np.random.default_rng(seed), keep_clear=centre)
+    return spec
+
+
+def bare_step_speed(world, seconds: float, seed: int = 0, noise: float = 0.05) -> dict:
+    """Time ``seconds`` of simulated time of bare ``mj_step`` on ``world`` (a quadgsl World).
+
+    Returns ``{"steps", "wall_s", "us_per_step", "realtime_factor", "cpu_us_per_step",
+    "cpu_realtime_factor", "ncon_mean"}`` (wall-clock and process-CPU figures).
+    """
+    import mujoco
+
+    m, d = world.model, world.data
+    rng = np.random.default_rng(seed)
+    stance = world.params.stance_joint_angles()
+    n = int(round(seconds / m.opt.timestep))
+    targets = stance + noise * rng.standard_normal((n // 10 + 1, 12))
+    ncon = 0
+    t0, c0 = time.perf_counter(), time.process_time()
+    for i in range(n):
+        if i % 10 == 0:
+            d.ctrl[world.actuator_ids] = targets[i // 10]
+        mujoco.mj_step(m, d)
+        ncon += d.ncon
+    wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
+    return {
+        "steps": n,
+        "wall_s": wall,
+        "us_per_step": 1e6 * wall / n,
+        "realtime_factor": n * m.opt.timestep / wall,
+        "cpu_us_per_step": 1e6 * cpu / n,  # CPU time: the cost without the other tenants' load
+        "cpu_realtime_factor": n * m.opt.timestep / max(cpu, 1e-9),
+        "ncon_mean": ncon / n,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per world (default 20)")
+    p.add_argument("--seed", type=int, default=0, help="terrain and perturbation seed (default 0)")
+    args = p.parse_args(argv)
+
+    from quadgsl.io import print_json
+    from quadgsl.robot.world import build_world
+
+    load0 = os.getloadavg()[0]
+    results = {}
+    for kind in ("flat", "rough"):
+        world = build_world(bench_terrain(kind, args.seed))
+        world.settle(0.5)
+        results[kind] = bare_step_speed(world, args.seconds, seed=args.seed)
+        mm = world.model
+        results[kind]["hfield"] = f"{mm.hfield_nrow[0]}x{mm.hfield_ncol[0]}" if mm.nhfield else "none"
+        results[kind]["boxes"] = len(world.terrain.boxes)
+    results["rough_over_flat_time"] = results["rough"]["us_per_step"] / results["flat"]["us_per_step"]
+    results["loadavg_before_after"] = (load0, os.getloadavg()[0])
+    print(f"{'world':8s} {'hfield':>8s} {'boxes':>5s} {'us/step':>8s} {'x realtime':>10s} {'cpu us/step':>11s}"
+          f" {'cpu x rt':>8s} {'contacts':>8s}")
+    for kind in ("flat", "rough"):
+        r = results[kind]
+        print(f"{kind:8s} {r['hfield']:>8s} {r['boxes']:5d} {r['us_per_step']:8.1f} {r['realtime_factor']:10.0f}"
+              f" {r['cpu_us_per_step']:11.1f} {r['cpu_realtime_factor']:8.0f} {r['ncon_mean']:8.1f}")
+    print(f"rough / flat time per step: {results['rough_over_flat_time']:.2f}")
+    print_json(results)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
