@@ -185,7 +185,7 @@ def test_summary_holds_per_combination_means_and_plots_cover_each_parameter(tmp_
     assert ranked[4].startswith("| 1 | 0.04 | 0 |")
     for name in spec.names:
         assert (tmp_path / f"param_{name}.png").stat().st_size > 0
-    assert (tmp_path / "heatmap_tracking_error.png").stat().st_size > 0
+    assert (tmp_path / "heatmap.png").stat().st_size > 0
 
 
 def test_csv_columns_hold_parameters_commanded_and_achieved_velocity_and_metrics():

@@ -13,7 +13,7 @@ Output folder ``DIR``:
   interrupted sweep keeps its rows and ``--resume`` runs only the missing keys;
 - ``summary.csv`` / ``summary.md``: per-combination (parameters × command × terrain) means over seeds;
 - ``param_<name>.png``: every metric against each swept parameter (mean ± std over seeds, one line
-  per command); ``heatmap_<metric>.png`` for two-parameter grid sweeps;
+  per command); ``heatmap.png`` (every metric over the two parameters) for two-parameter grid sweeps;
 - ``errors.log``: the traceback of each failed run (failed runs write no row: resume retries them).
 
 Axis syntax (``--set``): ``NAME=V1,V2,...`` (a list), ``NAME=LO:HI:N`` (N evenly spaced values,
@@ -400,7 +400,10 @@ def row_from_walk(run: Run, result: Any) -> dict[str, Any]:
     row.update({"achieved_vx": achieved[0], "achieved_vy": achieved[1], "achieved_wz": achieved[2]})
     for name in METRIC_COLUMNS[3:]:
         value = _metric(result, name)
-        row[name] = int(bool(value)) if name == "fell" else float(value)
+        if name == "fell":
+            row[name] = int(bool(value))
+        else:  # None (e.g. cost of transport over too short a distance) -> NaN, "nan" in the CSV
+            row[name] = math.nan if value is None else float(value)
     return row
 
 
@@ -408,11 +411,10 @@ def run_one(run: Run) -> dict[str, Any]:
     """Execute one run with :func:`quadgsl.sim.walk.run_walk` and return its CSV row (worker side)."""
     from quadgsl.control.config import ControllerConfig
     from quadgsl.sim.walk import run_walk
-    from quadgsl.terrain.spec import TerrainSpec
 
     config = ControllerConfig().with_values(dict(run.params))
-    terrain = TerrainSpec(kind=run.terrain, seed=run.seed)
-    result = run_walk(terrain, run.command, run.seconds, run.seed, config=config, body_control=run.body_control)
+    # run_walk draws the rough bumps and the start jitter from the seed and sizes the map to the path
+    result = run_walk(run.terrain, run.command, run.seconds, run.seed, config=config, body_control=run.body_control)
     return row_from_walk(run, result)
 
 
@@ -627,8 +629,8 @@ def summarize(rows: Sequence[dict[str, Any]], spec: SweepSpec) -> list[dict[str,
         s.update({"commanded_vx": gid[1], "commanded_vy": gid[2], "commanded_wz": gid[3], "terrain": gid[4]})
         s["n"] = len(members)
         for m in METRIC_COLUMNS:
-            s[m] = float(np.mean([x[m] for x in members]))
-        s["tracking_error_std"] = float(np.std([x["tracking_error"] for x in members]))
+            s[m] = _nanmean([x[m] for x in members])
+        s["tracking_error_std"] = float(np.nanstd([x["tracking_error"] for x in members]))
         out.append(s)
     return out
 
@@ -646,10 +648,18 @@ def rank(summary: Sequence[dict[str, Any]], spec: SweepSpec) -> list[dict[str, A
     for p, members in points.items():
         e = {n: v for n, v in zip(spec.names, p)}
         for m in ("fell", "tracking_error", "cost_of_transport", "roll_rms_deg", "pitch_rms_deg"):
-            e[m] = float(np.mean([x[m] for x in members]))
+            e[m] = _nanmean([x[m] for x in members])
         ranked.append(e)
     ranked.sort(key=lambda e: (e["fell"] > 0, e["fell"], e["tracking_error"]))
     return ranked
+
+
+def _nanmean(values: Sequence[float]) -> float:
+    """Mean ignoring NaN (a metric a run could not define); NaN if none is defined."""
+    import numpy as np
+
+    arr = np.asarray(values, dtype=float)
+    return float(np.mean(arr[np.isfinite(arr)])) if np.isfinite(arr).any() else math.nan
 
 
 def _fmt(v: Any) -> str:
@@ -697,13 +707,16 @@ def _seed_stats(rows: Sequence[dict[str, Any]], name: str, metric: str, x: float
     for r in rows:
         if r[name] == x:
             per_seed.setdefault(r["seed"], []).append(r[metric])
-    means = [float(np.mean(v)) for v in per_seed.values()]
+    means = np.array([_nanmean(v) for v in per_seed.values()])
+    means = means[np.isfinite(means)]
+    if not len(means):
+        return math.nan, math.nan
     return float(np.mean(means)), float(np.std(means))
 
 
 def plot_sweep(rows: Sequence[dict[str, Any]], spec: SweepSpec, out: Path) -> list[Path]:
     """``param_<name>.png`` (each metric vs that parameter; mean ± std over seeds, one line per
-    command and terrain) and, for a two-parameter grid, ``heatmap_<metric>.png``. Returns the
+    command and terrain) and, for a two-parameter grid, ``heatmap.png``. Returns the
     files written."""
     import matplotlib
 
@@ -731,7 +744,7 @@ def plot_sweep(rows: Sequence[dict[str, Any]], spec: SweepSpec, out: Path) -> li
                     for r in sub:
                         pts.setdefault(tuple(r[n] for n in spec.names), []).append(r)
                     px = [p[spec.names.index(name)] for p in pts]
-                    py = [float(np.mean([m[metric] for m in v])) for v in pts.values()]
+                    py = [_nanmean([m[metric] for m in v]) for v in pts.values()]
                     ax.scatter(px, py, s=18, label=label)
             ax.set_xlabel(name)
             ax.set_ylabel(metric)
@@ -747,32 +760,38 @@ def plot_sweep(rows: Sequence[dict[str, Any]], spec: SweepSpec, out: Path) -> li
         plt.close(fig)
     if len(spec.names) == 2 and spec.samples is None:
         a, b = spec.axes
-        for metric in PLOT_METRICS:
-            fig, axs = plt.subplots(1, len(series), figsize=(4.5 * len(series), 3.8), squeeze=False)
-            for ax, (terrain, *cmd) in zip(axs.flat, series):
+        per_row = ncol * nrow  # every metric of one (terrain, command) series
+        fig, axs = plt.subplots(nrow * len(series), ncol, figsize=(4.2 * ncol, 3.4 * nrow * len(series)),
+                                squeeze=False)
+        for k, (terrain, *cmd) in enumerate(series):
+            sub = [r for r in rows if (r["terrain"], r["commanded_vx"], r["commanded_vy"], r["commanded_wz"])
+                   == (terrain, *cmd)]
+            cells = list(axs[k * nrow:(k + 1) * nrow].flat)
+            for ax, metric in zip(cells, PLOT_METRICS):
                 grid = np.full((len(b.values), len(a.values)), np.nan)
                 for j, bv in enumerate(b.values):
                     for i, av in enumerate(a.values):
-                        vals = [r[metric] for r in rows if r[a.name] == av and r[b.name] == bv
-                                and (r["terrain"], r["commanded_vx"], r["commanded_vy"], r["commanded_wz"])
-                                == (terrain, *cmd)]
+                        vals = [r[metric] for r in sub if r[a.name] == av and r[b.name] == bv]
                         if vals:
-                            grid[j, i] = float(np.mean(vals))
+                            grid[j, i] = _nanmean(vals)
                 im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
                 for j in range(grid.shape[0]):
                     for i in range(grid.shape[1]):
                         if np.isfinite(grid[j, i]):
-                            ax.text(i, j, f"{grid[j, i]:.3g}", ha="center", va="center", fontsize=7, color="w")
+                            ax.text(i, j, f"{grid[j, i]:.3g}", ha="center", va="center", fontsize=7,
+                                    color="k", bbox={"facecolor": "w", "alpha": 0.6, "lw": 0, "pad": 1})
                 ax.set_xticks(range(len(a.values)), [f"{v:g}" for v in a.values])
                 ax.set_yticks(range(len(b.values)), [f"{v:g}" for v in b.values])
                 ax.set_xlabel(a.name)
                 ax.set_ylabel(b.name)
-                ax.set_title(f"{terrain}, cmd {_cmd_text(cmd)}", fontsize=9)
-                fig.colorbar(im, ax=ax, label=metric)
-            fig.suptitle(f"{metric}: mean over seeds")
-            fig.tight_layout()
-            written.append(_save(fig, out / f"heatmap_{metric}.png"))
-            plt.close(fig)
+                ax.set_title(f"{metric} ({terrain}, cmd {_cmd_text(cmd)})", fontsize=9)
+                fig.colorbar(im, ax=ax)
+            for ax in cells[len(PLOT_METRICS):per_row]:
+                ax.axis("off")
+        fig.suptitle("two-parameter sweep: mean over seeds")
+        fig.tight_layout()
+        written.append(_save(fig, out / "heatmap.png"))
+        plt.close(fig)
     return written
 
 
