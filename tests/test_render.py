@@ -41,6 +41,8 @@ def test_follow_camera_keeps_the_robot_in_view_wherever_it_is(world):
         for pose in [(1.0, 1.0, 0.0), (5.0, 4.5, 2.0)]:
             world.reset(pose)
             assert _robot_at_centre(rec, world)
+    with VideoRecorder(world, width=320, height=240, camera="track") as own:  # the robot's camera
+        assert _robot_at_centre(own, world)
     with VideoRecorder(world, width=320, height=240, camera="overview") as fixed:
         world.reset((0.3, 5.7, 0.0))
         assert not _robot_at_centre(fixed, world)
@@ -80,6 +82,8 @@ def test_extra_geoms_are_drawn(world):
 
 
 def test_bad_video_requests_raise_clear_errors(world, tmp_path):
+    with pytest.raises(QuadgslError, match="no camera"):
+        VideoRecorder(world, camera="drone")
     with pytest.raises(QuadgslError, match="offscreen"):
         VideoRecorder(world, width=4000, height=3000)
     with VideoRecorder(world, width=160, height=120) as rec:

@@ -90,9 +90,9 @@ class RobotParams:
     stance_pose: tuple[float, float, float] = (0.0, 0.8, -1.5)
     #: Extra clearance added to the spawn height so the feet start just above the ground.
     spawn_clearance: float = 0.01
-    #: Height of the enose site above the trunk top and its forward position.
+    #: Gas-sensor (e-nose) site: front of the trunk top, 1 cm above the shell.
     enose_pos: tuple[float, float, float] = (0.13, 0.0, 0.045)
-    #: Anemometer on a 0.12 m mast above the trunk top, behind the centre (clear of the legs' swing).
+    #: Anemometer on a 0.11 m mast above the trunk top, behind the centre (clear of the legs' swing).
     anemometer_pos: tuple[float, float, float] = (-0.06, 0.0, 0.155)
     #: Margin added to the footprint radius for the navigation grid (trunk sway, stepping overshoot).
     footprint_margin: float = 0.05

@@ -109,8 +109,9 @@ class VideoRecorder:
     ``maybe_capture(t)`` grabs a frame when simulation time ``t`` (s) reaches the next frame time
     (every ``1 / fps`` s); ``capture()`` grabs one now and returns it ``(height, width, 3) uint8``;
     ``extra_geoms(fn)`` registers a callback drawing into each frame; ``save(path)`` finishes the
-    video and moves it atomically to ``path``. ``camera``: ``None`` = the follow camera, or the
-    name / id of a model camera (e.g. ``"overview"``).
+    video and moves it atomically to ``path``. ``camera``: ``None`` = the follow camera (a tracking
+    camera on the trunk), or the name / id of a model camera: ``"overview"`` (the arena's, looking
+    over the map from the south) or ``"track"`` (the robot's own trackcom camera).
     """
 
     def __init__(self, world, width: int = 640, height: int = 480, fps: float = 30.0,
@@ -148,8 +149,10 @@ class VideoRecorder:
             cam.azimuth = camera_params.azimuth
             cam.elevation = camera_params.elevation
             self.camera: mujoco.MjvCamera | int | str = cam
+        elif isinstance(camera, str):  # a model camera; robot cameras carry the attachment prefix
+            self.camera = world._id(mujoco.mjtObj.mjOBJ_CAMERA, camera)
         else:
-            self.camera = camera
+            self.camera = int(camera)
         self._callbacks: list[GeomCallback] = []
         self._next_t = 0.0
         self.frames_written = 0
