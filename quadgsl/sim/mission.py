@@ -341,6 +341,38 @@ def _load_field_or_fail(load_field: Callable[[str], Any], target: str, spec: str
         ) from None
 
 
+def grid_maps(fld: Any, cell: float, dilate_radius: float) -> Any:
+    """:meth:`quadgsl.search.maps.GridMaps.from_field` with the field's own stationary start
+    (``steady_from_s``) as the loop start when it has one, so the grid maps, the field and the
+    mission fold time alike."""
+    from quadgsl.search.maps import GridMaps
+
+    warmup = getattr(fld, "steady_from_s", None)
+    source = fld
+    gs = getattr(fld, "grid_series", None)
+    if gs is not None and not isinstance(gs(cell), tuple):
+        source = _SeriesAsTuple(fld)  # TODO(search): from_field unpacks a tuple (e2e_requests.md)
+    return GridMaps.from_field(source, cell=cell, dilate_radius=dilate_radius, warmup_s=warmup)
+
+
+class _SeriesAsTuple:
+    """A field whose ``grid_series`` returns ``(times, concentration, wind)``."""
+
+    def __init__(self, fld: Any):
+        self._f = fld
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._f, name)
+
+    def grid_series(self, cell: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        g = self._f.grid_series(cell)
+        return g.times, g.concentration, g.wind
+
+
+#: The last scenario loaded by name: ``{(spec, cell, dilate): (scenario, field, maps)}``.
+_LOADED: dict[tuple, tuple[Any, Any, Any]] = {}
+
+
 def prepare_mission(
     scenario: str | Any,
     policy: str,
@@ -361,12 +393,17 @@ def prepare_mission(
 
     params = robot_params or RobotParams()
     if isinstance(scenario, str):
-        scen, fld = load_scenario_and_field(scenario)
+        key = (scenario, cfg.cell, params.footprint_radius)
+        if key not in _LOADED:  # a campaign prepares many episodes of one scenario per process
+            scen, fld = load_scenario_and_field(scenario)
+            _LOADED.clear()
+            _LOADED[key] = (scen, fld, grid_maps(fld, cfg.cell, params.footprint_radius))
+        scen, fld, maps = _LOADED[key]
     else:
         if field is None:
             raise QuadgslError("prepare_mission: a scenario object needs its field")
         scen, fld = scenario, field
-    maps = GridMaps.from_field(fld, cell=cfg.cell, dilate_radius=params.footprint_radius)
+        maps = grid_maps(fld, cfg.cell, params.footprint_radius)
     occ = maps.occupancy
     label, xy = parse_start(start, scen)
     start_cell = check_start_cell(xy, occ, cfg.cell, label, scen.name)
