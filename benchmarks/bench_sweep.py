@@ -2,8 +2,9 @@
 
 Default: a 3 x 3 grid (gait.swing_height x raibert.kv) x 3 seeds of 10 s on rough terrain = 27
 walking runs per executor setting. Reports, per worker count, the elapsed wall time, the sum of the
-per-run wall times, their ratio (effective parallelism) and the speed-up over 1 worker; the load
-average before and after (the machine is shared: other load lowers the speed-up).
+per-run wall times, their ratio (effective parallelism), the same for the workers' CPU time (which
+other load on a shared machine does not inflate) and the speed-up over 1 worker; the load average
+before and after (the machine is shared: other load lowers the speed-up).
 
     python benchmarks/bench_sweep.py                      # the README figure (~3-5 min on 2 cores)
     python benchmarks/bench_sweep.py --seconds 2 --seeds 1  # a quick check
@@ -52,7 +53,9 @@ def main(argv: list[str] | None = None) -> int:
             return 1
         results.append({"workers": w, "runs": rep.executed, "elapsed_s": round(elapsed, 2),
                         "sum_run_wall_s": round(rep.sum_run_wall_s, 2),
-                        "parallelism": round(rep.sum_run_wall_s / elapsed, 3)})
+                        "sum_run_cpu_s": round(rep.sum_run_cpu_s, 2),
+                        "parallelism": round(rep.sum_run_wall_s / elapsed, 3),
+                        "cpu_parallelism": round(rep.sum_run_cpu_s / elapsed, 3)})
     base = results[0]["elapsed_s"]
     for r in results:
         r["speedup_vs_first"] = round(base / r["elapsed_s"], 3)
@@ -60,10 +63,11 @@ def main(argv: list[str] | None = None) -> int:
 
     print(f"sweep {' x '.join(a.name for a in spec.axes)}: {len(spec.runs())} runs of {spec.seconds:g} s "
           f"({args.terrain}, command {args.command}), executor {args.executor}")
-    print(f"{'workers':>7} {'elapsed s':>10} {'sum run wall s':>15} {'sum/elapsed':>12} {'speed-up':>9}")
+    print(f"{'workers':>7} {'elapsed s':>10} {'sum run wall s':>15} {'sum/elapsed':>12} {'sum run cpu s':>14} "
+          f"{'cpu/elapsed':>12} {'speed-up':>9}")
     for r in results:
         print(f"{r['workers']:>7} {r['elapsed_s']:>10.1f} {r['sum_run_wall_s']:>15.1f} {r['parallelism']:>12.2f} "
-              f"{r['speedup_vs_first']:>9.2f}")
+              f"{r['sum_run_cpu_s']:>14.1f} {r['cpu_parallelism']:>12.2f} {r['speedup_vs_first']:>9.2f}")
     print(f"load average before {load_before[0]:.2f}, after {load_after[0]:.2f} (cores: {os.cpu_count()})")
     print(json.dumps({"runs": len(spec.runs()), "seconds": spec.seconds, "results": results,
                       "loadavg_before": load_before[0], "loadavg_after": load_after[0]}))

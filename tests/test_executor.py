@@ -41,6 +41,8 @@ def test_results_stream_in_completion_order_and_callback_sees_each_first():
         order.append(r.index)
     assert order[-1] == 0
     assert sorted(order) == [0, 1, 2]
+    slow = seen[-1]
+    assert slow.wall_seconds >= 1.5 and slow.cpu_seconds < 0.5  # sleeping: wall time, little CPU
 
 
 def test_a_failing_task_is_reported_and_the_others_still_run():

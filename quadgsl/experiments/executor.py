@@ -58,7 +58,8 @@ class TaskResult:
 
     index: position of the task in the input list; task: the task itself; value: ``fn(task)``
     (None on error); error: formatted traceback or crash message (None on success);
-    wall_seconds: wall time of the call inside the worker (0 when the worker crashed).
+    wall_seconds: wall time of the call inside the worker (0 when the worker crashed);
+    cpu_seconds: CPU time of the worker process during the call (on a loaded machine wall > cpu).
     """
 
     index: int
@@ -66,6 +67,7 @@ class TaskResult:
     value: Any
     error: str | None
     wall_seconds: float
+    cpu_seconds: float = 0.0
 
     @property
     def ok(self) -> bool:
@@ -90,14 +92,14 @@ def _limit_threads() -> None:
         torch.set_num_threads(1)
 
 
-def _timed_call(fn: Callable[[Any], Any], task: Any) -> tuple[Any, str | None, float]:
-    """Run ``fn(task)`` catching any exception; returns (value, error, wall_seconds)."""
-    t0 = time.perf_counter()
+def _timed_call(fn: Callable[[Any], Any], task: Any) -> tuple[Any, str | None, float, float]:
+    """Run ``fn(task)`` catching any exception; returns (value, error, wall_seconds, cpu_seconds)."""
+    t0, c0 = time.perf_counter(), time.process_time()
     try:
-        value = fn(task)
-        return value, None, time.perf_counter() - t0
+        value, error = fn(task), None
     except Exception:  # noqa: BLE001 - reported back to the parent as the task's error
-        return None, traceback.format_exc(), time.perf_counter() - t0
+        value, error = None, traceback.format_exc()
+    return value, error, time.perf_counter() - t0, time.process_time() - c0
 
 
 def _check_args(executor: str, workers: int | None) -> int:
@@ -176,8 +178,7 @@ def _progress_bar(total: int, desc: str, enabled: bool):
 
 def _run_serial(fn: Callable[[Any], Any], tasks: list[Any]) -> Iterator[TaskResult]:
     for i, task in enumerate(tasks):
-        value, error, wall = _timed_call(fn, task)
-        yield TaskResult(i, task, value, error, wall)
+        yield TaskResult(i, task, *_timed_call(fn, task))
 
 
 def _run_local(fn: Callable[[Any], Any], tasks: list[Any], workers: int, start_method: str) -> Iterator[TaskResult]:
@@ -188,12 +189,12 @@ def _run_local(fn: Callable[[Any], Any], tasks: list[Any], workers: int, start_m
         for fut in cf.as_completed(futures):
             i = futures[fut]
             try:
-                value, error, wall = fut.result()
+                outcome = fut.result()
             except cf.process.BrokenProcessPool as exc:
-                value, error, wall = None, f"worker process died: {exc}", 0.0
+                outcome = (None, f"worker process died: {exc}", 0.0, 0.0)
             except Exception as exc:  # noqa: BLE001 - e.g. a result that does not unpickle
-                value, error, wall = None, f"{type(exc).__name__}: {exc}", 0.0
-            yield TaskResult(i, tasks[i], value, error, wall)
+                outcome = (None, f"{type(exc).__name__}: {exc}", 0.0, 0.0)
+            yield TaskResult(i, tasks[i], *outcome)
     finally:
         # Early close (break, error, Ctrl-C): drop what has not started; do not wait for it.
         pool.shutdown(wait=True, cancel_futures=True)
@@ -224,10 +225,10 @@ def _run_ray(fn: Callable[[Any], Any], tasks: list[Any], workers: int) -> Iterat
             for ref in done:
                 i = refs[ref]
                 try:
-                    value, error, wall = ray.get(ref)
+                    outcome = ray.get(ref)
                 except Exception as exc:  # noqa: BLE001 - worker crash, lost object, ...
-                    value, error, wall = None, f"{type(exc).__name__}: {exc}", 0.0
-                yield TaskResult(i, tasks[i], value, error, wall)
+                    outcome = (None, f"{type(exc).__name__}: {exc}", 0.0, 0.0)
+                yield TaskResult(i, tasks[i], *outcome)
     finally:
         for ref in pending:
             ray.cancel(ref, force=True)

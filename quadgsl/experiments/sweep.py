@@ -489,11 +489,13 @@ class SweepReport:
     elapsed_s: float
     sum_run_wall_s: float
     first_error: str | None = None
+    sum_run_cpu_s: float = 0.0
 
     def to_json(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
         d["out"] = str(self.out)
         d["parallelism"] = self.sum_run_wall_s / self.elapsed_s if self.elapsed_s > 0 else None
+        d["cpu_parallelism"] = self.sum_run_cpu_s / self.elapsed_s if self.elapsed_s > 0 else None
         return d
 
 
@@ -568,12 +570,13 @@ def run_sweep(
     if max_runs is not None and len(todo) > max_runs:
         remaining = len(todo) - max_runs
         todo = todo[:max_runs]
-    failed, first_error, wall_sum = 0, None, 0.0
+    failed, first_error, wall_sum, cpu_sum = 0, None, 0.0, 0.0
     t0 = time.perf_counter()
     for res in run_tasks(run_fn, todo, executor=executor, workers=workers, progress=progress, desc="sweep"):
         if res.ok:
             table.append(res.value)
             wall_sum += float(res.value.get("wall_seconds", res.wall_seconds))
+            cpu_sum += res.cpu_seconds
         else:
             failed += 1
             first_error = first_error or res.error.strip().splitlines()[-1]
@@ -587,7 +590,7 @@ def run_sweep(
         if plots:
             plot_sweep(rows, spec, out)
     return SweepReport(out, len(runs), skipped, len(todo) - failed, failed, remaining + failed,
-                       elapsed, wall_sum, first_error)
+                       elapsed, wall_sum, first_error, cpu_sum)
 
 
 def _rows_of(table: ResultsTable, runs: Sequence[Run]) -> list[dict[str, Any]]:
