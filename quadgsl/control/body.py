@@ -49,10 +49,10 @@ class BodyPID:
         self.u_roll = self.u_pitch = 0.0
         self._first = True
 
-    def _axis(self, e: float, rate: float, integ: float) -> tuple[float, float]:
+    def _axis(self, e: float, rate: float, integ: float, scale: float = 1.0) -> tuple[float, float]:
         c = self.cfg
-        p_d = c.kp * e + c.kd * rate
-        new_i = _clip(integ + c.ki * e * self.dt, c.integral_limit)
+        p_d = scale * (c.kp * e + c.kd * rate)
+        new_i = _clip(integ + scale * c.ki * e * self.dt, c.integral_limit)
         u = p_d + new_i
         lim = c.output_limit
         if (u > lim and e > 0.0) or (u < -lim and e < 0.0):
@@ -69,8 +69,10 @@ class BodyPID:
         a = self.alpha
         self.f_roll += a * (roll - self.f_roll)
         self.f_pitch += a * (pitch - self.f_pitch)
-        self.u_roll, self.i_roll = self._axis(self.f_roll - roll_target, roll_rate, self.i_roll)
-        self.u_pitch, self.i_pitch = self._axis(self.f_pitch - pitch_target, pitch_rate, self.i_pitch)
+        self.u_roll, self.i_roll = self._axis(self.f_roll - roll_target, roll_rate, self.i_roll,
+                                              self.cfg.roll_scale)
+        self.u_pitch, self.i_pitch = self._axis(self.f_pitch - pitch_target, pitch_rate, self.i_pitch,
+                                                self.cfg.pitch_scale)
         return self.u_roll, self.u_pitch
 
 

@@ -144,7 +144,7 @@ class RaibertConfig(_Section):
         0.05, 0.0, 1.0,
         "time constant of the first-order low-pass on the measured body velocity (s)")
     speed_gain_ki: float = param(
-        2.0, 0.0, 20.0,
+        1.0, 0.0, 20.0,
         "integral gain (1/s) of the speed error (command − filtered estimate) added to the stance "
         "speed: compensates the systematic slip/push of the servo legs (0 = pure Raibert)")
     speed_correction_limit: float = param(
@@ -158,17 +158,38 @@ class BodyPIDConfig(_Section):
     """Roll/pitch PID on the IMU attitude whose output rotates the foot reference points."""
 
     _prefix = "body"
-    kp: float = param(0.6, 0.0, 5.0, "proportional gain (rad/rad) on roll and pitch")
+    kp: float = param(
+        1.0, 0.0, 5.0,
+        "proportional gain (rad/rad): a correction equal to the tilt levels the trunk at once "
+        "(tuned on rough ground: 0.6 left more tilt, 1.5 made forward walking roll over)")
     ki: float = param(
-        6.0, 0.0, 50.0,
-        "integral gain (1/s); the integral holds the levelling correction once the body is level")
-    kd: float = param(0.02, 0.0, 1.0, "derivative gain (s), applied to the IMU gyro rate")
+        3.0, 0.0, 50.0,
+        "integral gain (1/s): holds the levelling correction on a slope; 6 made the loop ring at ~1 Hz")
+    kd: float = param(
+        0.1, 0.0, 1.0,
+        "derivative gain (s) on the IMU gyro rate: damps the trot's 3 Hz rocking, the largest "
+        "single reduction of roll/pitch RMS in the tuning (0.02 -> 0.1)")
     integral_limit: float = param(
         0.3, 0.0, 1.0, "anti-windup clamp of the integral term's contribution (rad)")
     output_limit: float = param(
         0.3, 0.0, 0.6, "limit of the correction angle on each axis (rad), inside the leg workspace")
     filter_tau: float = param(
-        0.02, 0.0, 0.5, "time constant of the low-pass on the measured roll/pitch (s)")
+        0.0, 0.0, 0.5,
+        "time constant of the low-pass on the measured roll/pitch (s); 0 = off: any lag (0.1 s "
+        "tried) made the loop ring")
+    roll_scale: float = param(
+        1.0, 0.0, 2.0,
+        "multiplier of all three gains on the roll axis (the narrow stance makes roll the faster, "
+        "less damped axis)")
+    pitch_scale: float = param(
+        0.3, 0.0, 2.0,
+        "multiplier of all three gains on the pitch axis: full pitch gains fought the trot's "
+        "natural nose-up pitch at 0.2 m/s forward, halving the speed and rolling the robot over; "
+        "0.3 keeps forward speed and still removes the slow pitch")
+    vertical_only: bool = param(
+        False, None, None,
+        "apply only the vertical part of the foot rotation (feet keep their horizontal place "
+        "relative to the trunk, so levelling does not shift the support polygon)")
 
 
 @dataclass(frozen=True)

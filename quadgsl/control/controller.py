@@ -164,6 +164,7 @@ class Controller:
         else:
             R = None
         feet = self.feet
+        vert = c.body.vertical_only
         for i in range(4):
             rx, ry, rz = self.ref[i]
             in_stance, s = leg_phase(t, g.period, g.duty, TROT_OFFSETS[i])
@@ -184,7 +185,9 @@ class Controller:
                     self.lo[i][0], self.lo[i][1] = off
                     self.stance[i] = False
                 dvx, dvy = leg_velocity(vx, vy, wz, rx, ry)
-                mvx, mvy = leg_velocity(vf[0], vf[1], vf[2], rx, ry)
+                # measured linear velocity; the yaw part uses the command (the gyro's yaw rate
+                # swings at the gait frequency and would jitter every touchdown)
+                mvx, mvy = leg_velocity(vf[0], vf[1], wz, rx, ry)
                 px, py = raibert_touchdown((mvx, mvy), (dvx, dvy), t_st, rb.kv, rb.max_offset)
                 n = (px * px + py * py) ** 0.5
                 lim = Lmax + rb.max_offset
@@ -194,7 +197,10 @@ class Controller:
             off[0], off[1] = ox, oy
             fx, fy, fz = rx + ox, ry + oy, rz + oz
             if R is not None:
-                fx, fy, fz = rotate_point(R, fx, fy, fz)
+                if vert:
+                    fz = R[6] * fx + R[7] * fy + R[8] * fz
+                else:
+                    fx, fy, fz = rotate_point(R, fx, fy, fz)
             f = feet[i]
             f[0], f[1], f[2] = fx, fy, fz
         self._ik_into(feet)

@@ -1,0 +1,71 @@
+"""Full-stack walking speed (physics + controller + sensors + logging, no rendering) vs bare mj_step.
+
+Walks the robot with the three-layer controller for --seconds of simulated time on each terrain and,
+in the same run and on the same compiled model, times bare ``mujoco.mj_step`` with
+``benchmarks/bench_physics.bare_step_speed``. Reports real-time factors (process CPU time, one
+core; wall time alongside) and the ratio full/bare (goal >= 0.6; target full >= 50x real time).
+
+    python benchmarks/bench_fullstack.py --seconds 20 --json
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+
+def full_stack_speed(world, seconds: float, command=(0.2, 0.0, 0.0)) -> dict:
+    from quadgsl.sim.walk import Walker
+
+    walker = Walker(world, log_capacity=int(seconds * 100) + 10)
+    n = int(round(seconds / walker.dt))
+    t0, c0 = time.perf_counter(), time.process_time()
+    for _ in range(n):
+        walker.step(command)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    sim = n * walker.dt
+    return {"sim_s": sim, "wall_s": wall, "realtime_factor": sim / wall, "cpu_realtime_factor": sim / cpu,
+            "fell": walker.fallen}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per measurement")
+    ap.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    args = ap.parse_args(argv)
+    from bench_physics import bare_step_speed
+
+    from quadgsl.io import print_json
+    from quadgsl.robot.world import build_world
+    from quadgsl.terrain.spec import TerrainSpec
+
+    out = {}
+    for kind in ("flat", "rough"):
+        spec = TerrainSpec(size=(10.0, 10.0), kind=kind, seed=0)
+        world = build_world(spec, start=(2.0, 5.0, 0.0))
+        full = full_stack_speed(world, args.seconds)
+        world.reset((2.0, 5.0, 0.0))
+        bare = bare_step_speed(world, args.seconds)
+        out[kind] = {
+            "full_realtime_factor": full["cpu_realtime_factor"],
+            "full_realtime_factor_wall": full["realtime_factor"],
+            "bare_realtime_factor": bare["cpu_realtime_factor"],
+            "bare_realtime_factor_wall": bare["realtime_factor"],
+            "ratio": full["cpu_realtime_factor"] / bare["cpu_realtime_factor"],
+            "fell": full["fell"],
+        }
+        r = out[kind]
+        print(f"{kind:5s}: full stack {r['full_realtime_factor']:.1f}x real time (wall {r['full_realtime_factor_wall']:.1f}x), "
+              f"bare mj_step {r['bare_realtime_factor']:.1f}x (wall {r['bare_realtime_factor_wall']:.1f}x), "
+              f"ratio {r['ratio']:.2f}")
+    if args.json:
+        print_json(out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
