@@ -109,23 +109,16 @@ def _param_table() -> dict[str, tuple[type, tuple[Any, Any], Any]]:
 
 
 def _read_value(name: str, typ: type, text: str, where: str) -> Any:
-    text = text.strip()
+    """``text`` as the parameter's type (the controller config's own parsing rules)."""
+    from quadgsl.control.config import _coerce
+
     try:
-        if typ is bool:
-            low = text.lower()
-            if low in ("1", "true", "yes", "on"):
-                return True
-            if low in ("0", "false", "no", "off"):
-                return False
-            raise ValueError(text)
-        if typ is int:
-            return int(text)
-        value = float(text)
-        if not math.isfinite(value):
-            raise ValueError(text)
-        return value
-    except ValueError:
-        raise QuadgslError(f"{where}: cannot read {text!r} as {typ.__name__} (parameter {name})") from None
+        value = _coerce(name, typ, text)
+    except QuadgslError as exc:
+        raise QuadgslError(f"{where}: {exc}") from None
+    if isinstance(value, float) and not math.isfinite(value):
+        raise QuadgslError(f"{where}: {name} must be finite, got {text.strip()!r}")
+    return value
 
 
 def _check_range(name: str, value: Any, rng: tuple[Any, Any], where: str) -> None:
