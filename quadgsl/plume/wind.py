@@ -54,9 +54,10 @@ class WindParams:
     #: ventilation jet of ~0.5 m/s at metre scales has ν_t ≈ 1e-3–1e-2. 2e-3 keeps the obstacle
     #: Reynolds number U·D/ν ≈ 250 (shedding regime) while damping grid-scale noise.
     viscosity: float = 2e-3
-    #: Courant number of the advective time step (semi-Lagrangian is stable beyond 1; 1 keeps the
-    #: vortex shedding accurate).
-    cfl: float = 1.0
+    #: Courant number of the advective time step. Semi-Lagrangian advection is stable beyond 1;
+    #: measured on the shedding benchmark, 1.5 keeps the Strouhal number of 1.0 (v amplitude −3 %)
+    #: at two thirds of the cost.
+    cfl: float = 1.5
     #: Fraction of the explicit-diffusion stability limit h²/(4ν) used as the upper bound on dt.
     diffusion_safety: float = 0.8
     #: Upper bound on the time step (s), whatever the CFL says (slow flows still need resolution).
