@@ -27,16 +27,19 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 
-def render_fps(world, frames: int, **recorder_kwargs) -> float:
-    """Frames per second of wall time of ``render()`` (no encoding), after one warm-up frame."""
+def render_fps(world, frames: int, **recorder_kwargs) -> tuple[float, float]:
+    """``(frames per second of wall time, CPU ms per frame)`` of ``render()`` (no encoding), after
+    one warm-up frame. CPU time counts all of this process's threads (the software GL's too): it
+    is the cost of a frame without the waiting caused by other jobs on the machine."""
     from quadgsl.sim.render import VideoRecorder
 
     with VideoRecorder(world, **recorder_kwargs) as rec:
         rec.render()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for _ in range(frames):
             rec.render()
-        return frames / (time.perf_counter() - t0)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        return frames / wall, 1e3 * cpu / frames
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -62,8 +65,8 @@ def main(argv: list[str] | None = None) -> int:
     load0 = os.getloadavg()[0]
     world = build_world(bench_terrain("rough", args.seed))
     size = dict(width=args.width, height=args.height)
-    fast = render_fps(world, args.frames, **size)
-    default_vis = render_fps(world, max(10, args.frames // 5), **size,
+    fast, fast_cpu = render_fps(world, args.frames, **size)
+    default_vis, default_cpu = render_fps(world, max(10, args.frames // 5), **size,
                              render_params=RenderParams(shadows=True, reflections=True, offsamples=4))
 
     world.reset()
@@ -72,14 +75,14 @@ def main(argv: list[str] | None = None) -> int:
     m, d = world.model, world.data
     n = int(round(args.seconds / m.opt.timestep))
     with tempfile.TemporaryDirectory() as tmp, VideoRecorder(world, fps=args.fps, **size) as rec:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for i in range(n):
             if i % 10 == 0:
                 world.set_ctrl(stance + 0.05 * rng.standard_normal(12))
             mujoco.mj_step(m, d)
             rec.maybe_capture(d.time)
         out = rec.save(Path(tmp) / "bench.mp4")
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         frames = rec.frames_written
         mp4_bytes = out.stat().st_size
     results = {
@@ -87,16 +90,19 @@ def main(argv: list[str] | None = None) -> int:
         "render_fps_fast": fast,
         "render_fps_default_visuals": default_vis,
         "fast_over_default": fast / default_vis,
+        "render_cpu_ms_per_frame_fast": fast_cpu,
+        "render_cpu_ms_per_frame_default_visuals": default_cpu,
         "rollout_sim_s": args.seconds,
         "rollout_frames": frames,
         "rollout_wall_s": wall,
         "rollout_frames_per_wall_s": frames / wall,
         "rollout_realtime_factor": args.seconds / wall,
+        "rollout_cpu_s_this_process": cpu,  # ffmpeg runs in its own process (not counted)
         "mp4_bytes": mp4_bytes,
         "loadavg_before_after": (load0, os.getloadavg()[0]),
     }
     print(f"render only ({results['size']}): fast visuals {fast:.1f} fps, default visuals {default_vis:.1f} fps "
-          f"(x{results['fast_over_default']:.1f})")
+          f"(x{results['fast_over_default']:.1f}); CPU per frame {fast_cpu:.1f} vs {default_cpu:.1f} ms")
     print(f"rollout {args.seconds:g} s at {args.fps:g} fps: {frames} frames in {wall:.1f} s wall = "
           f"{results['rollout_frames_per_wall_s']:.1f} frames/s, {results['rollout_realtime_factor']:.2f}x real time")
     print_json(results)

@@ -36,6 +36,9 @@ class ArenaParams:
     #: Rendering grid of the floor plane (m): MuJoCo draws a plane as quads of this size, so a fine
     #: value multiplies the triangles the (software) renderer fills; 1 m costs nothing visible.
     plane_grid: float = 1.0
+    #: Tessellation of round geoms in renders (slices, stacks).
+    render_slices: int = 16
+    render_stacks: int = 8
     #: Ground checker tile (m).
     checker_tile: float = 0.5
 
@@ -59,6 +62,10 @@ def build_arena(terrain: TerrainSpec, arena: ArenaParams = ArenaParams()):
     vis_global.azimuth, vis_global.elevation = -130.0, -25.0
     root.visual.quality.offsamples = 0
     root.visual.quality.shadowsize = 0
+    # coarser tessellation of spheres/capsules/cylinders (MuJoCo's default 28 x 16): ~15 % less
+    # software-GL time per frame, invisible at the robot's size in a 640 x 480 frame
+    root.visual.quality.numslices = arena.render_slices
+    root.visual.quality.numstacks = arena.render_stacks
     root.visual.headlight.ambient = (0.35, 0.35, 0.35)
     root.visual.headlight.diffuse = (0.6, 0.6, 0.6)
     root.visual.headlight.specular = (0.0, 0.0, 0.0)
