@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import shutil
 import tempfile
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -137,6 +138,9 @@ class VideoRecorder:
                 f"cannot open an offscreen OpenGL context ({exc}); headless machines need MUJOCO_GL=egl "
                 "set before mujoco is first imported (quadgsl.ensure_gl_backend())"
             ) from None
+        # close the GL context before interpreter teardown even if the caller forgets close()
+        # (mujoco's own __del__ then fails noisily at exit)
+        self._finalizer = weakref.finalize(self, self.renderer.close)
         flags = self.renderer.scene.flags
         flags[mujoco.mjtRndFlag.mjRND_SHADOW] = render_params.shadows
         flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = render_params.reflections
@@ -206,7 +210,7 @@ class VideoRecorder:
             self._writer.__exit__(None, None, None)
             self._writer = None
         self._cleanup()
-        self.renderer.close()
+        self._finalizer()
 
     def __enter__(self) -> "VideoRecorder":
         return self
@@ -220,6 +224,7 @@ class VideoRecorder:
 
             ffmpeg_ready()
             self._tmpdir = tempfile.mkdtemp(prefix="quadgsl_video_")
+            weakref.finalize(self, shutil.rmtree, self._tmpdir, True)  # an unsaved video is dropped
             self._tmp_file = Path(self._tmpdir) / "video.mp4"
             self._writer = mediapy.VideoWriter(self._tmp_file, shape=(self.height, self.width), fps=self.fps,
                                                ffmpeg_args=["-preset", self.render_params.ffmpeg_preset])
