@@ -11,6 +11,10 @@ from pathlib import Path
 
 from quadgsl import QuadgslError
 
+#: FieldParams defaults repeated for --help without importing numpy at registration
+#: (test_plume_cli checks they agree with quadgsl.plume.field.FieldParams).
+FIELD_DEFAULTS = {"conc_cell": 0.25, "conc_dt": 1.0, "wind_cell": 0.2, "wind_store_cell": 0.5}
+
 
 def _xyz(text: str) -> tuple[float, float, float]:
     try:
@@ -38,6 +42,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     b.add_argument("--seed", type=int, default=None, help="random seed (default: the scenario's seed)")
     b.add_argument("--uniform-wind", action="store_true",
                    help="skip the flow solver: uniform inlet-speed wind from inlet to outlet (tests, quick looks)")
+    d = FIELD_DEFAULTS
+    b.add_argument("--conc-cell", type=float, default=d["conc_cell"], help=f"concentration grid cell (m, default {d['conc_cell']})")
+    b.add_argument("--conc-dt", type=float, default=d["conc_dt"], help=f"concentration frame interval (s, default {d['conc_dt']})")
+    b.add_argument("--wind-cell", type=float, default=d["wind_cell"], help=f"flow-solver cell (m, default {d['wind_cell']})")
+    b.add_argument("--wind-store-cell", type=float, default=d["wind_store_cell"],
+                   help=f"stored wind grid cell (m, default {d['wind_store_cell']})")
     b.add_argument("--json", action="store_true", help="print a JSON summary as the last line")
     b.set_defaults(func=_build)
 
@@ -62,6 +72,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     w.add_argument("--png", required=True, type=Path, help="output PNG path")
     w.set_defaults(func=_show)
 
+    g = sub.add_parser("generate", help="write a seeded family of random obstacle scenarios (TOML)",
+                       description="Random obstacle scenarios (quadgsl.scenario.generate_family): opposite inlet/outlet "
+                       "walls, blocks clear of both, the source in free space, named starts.")  # fmt: skip
+    g.add_argument("--seed", type=int, required=True, help="family seed (same seed, same scenarios)")
+    g.add_argument("--n", type=int, required=True, help="number of scenarios")
+    g.add_argument("--prefix", default="gen", help="names are PREFIX_00, PREFIX_01, ...")
+    g.add_argument("--out-dir", type=Path, default=Path("scenarios"), help="folder for the TOML files")
+    g.set_defaults(func=_generate)
+
     try:
         from quadgsl.plume.cli_import import register_import
     except ModuleNotFoundError as exc:
@@ -78,6 +97,15 @@ def _build(args: argparse.Namespace) -> int:
     from quadgsl.plume.field import build_field
     from quadgsl.scenario import load_scenario
 
+    import dataclasses
+
+    from quadgsl.plume.field import FieldParams
+
+    for name in ("conc_cell", "conc_dt", "wind_cell", "wind_store_cell"):
+        if not getattr(args, name) > 0:
+            raise QuadgslError(f"--{name.replace('_', '-')} must be positive, got {getattr(args, name)}")
+    params = dataclasses.replace(FieldParams(), conc_cell=args.conc_cell, conc_dt=args.conc_dt,
+                                 wind_cell=args.wind_cell, wind_store_cell=args.wind_store_cell)  # fmt: skip
     sc = load_scenario(args.scenario)
     wind = None
     model = None
@@ -87,7 +115,7 @@ def _build(args: argparse.Namespace) -> int:
         wind = inlet_outlet_uniform_wind(sc)
         model = "uniform (inlet speed, inlet to outlet)"
     t0 = time.perf_counter()
-    f = build_field(sc, args.out, seed=args.seed, wind=wind, wind_model=model, progress=True)
+    f = build_field(sc, args.out, seed=args.seed, wind=wind, params=params, wind_model=model, progress=True)
     dt = time.perf_counter() - t0
     summary = {"out": str(args.out), "scenario": sc.name, "seed": f.seed, "seconds": round(dt, 2),
                "bytes": args.out.stat().st_size, "wind_model": f.meta["wind_model"]}  # fmt: skip
@@ -95,6 +123,14 @@ def _build(args: argparse.Namespace) -> int:
         print_json(summary)
     else:
         print(f"wrote {args.out} ({summary['bytes'] / 1e6:.2f} MB) in {dt:.1f} s")
+    return 0
+
+
+def _generate(args: argparse.Namespace) -> int:
+    from quadgsl.scenario import generate_family, save_scenario
+
+    for sc in generate_family(args.seed, args.n, args.prefix):
+        print(save_scenario(sc, args.out_dir / f"{sc.name}.toml"))
     return 0
 
 

@@ -480,6 +480,8 @@ def build_field(scenario: Scenario | str | Path, out_path: str | Path | None = N
         "duration_s": dur,
         "steady_from_s": min(params.steady_from_s, 0.5 * dur),
         "wind_model": wind_model,
+        "build": {"wind_cell": params.wind_cell, "wind_dt": params.wind_dt, "conc_cell": params.conc_cell,
+                  "conc_dt": params.conc_dt, "wind_store_cell": params.wind_store_cell},  # fmt: skip
         "units": {"conc": "ppm", "wind": "m/s", "length": "m", "time": "s", "fil": "[x, y, z, sigma] m"},
         "grids": {"conc_cell": params.conc_cell, "wind_cell": params.wind_store_cell, "z_levels": list(params.z_levels),
                   "conc_dt": params.conc_dt, "wind_dt": params.wind_store_dt, "snapshot_dt": params.snapshot_dt},  # fmt: skip

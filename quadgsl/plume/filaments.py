@@ -239,6 +239,7 @@ class FilamentModel:
         self.state = FilamentState(np.zeros((0, 3)), np.zeros(0))
         self.t = 0.0
         self._carry = 0.0  # fractional filament count carried between steps (steady release)
+        self.releasing = True  # False: no new filaments (for puff experiments)
 
     # obstacle height under points (0 outside the map)
     def height_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -247,7 +248,15 @@ class FilamentModel:
         iy = np.clip((y / self.res).astype(np.intp), 0, ny - 1)
         return self.hmap[iy, ix]
 
+    def add_filaments(self, pos: np.ndarray, age: float = 0.0) -> None:
+        """Add filaments at ``pos (n, 3)`` (m) with the given age (s)."""
+        pos = np.asarray(pos, dtype=float).reshape(-1, 3)
+        self.state.pos = np.concatenate([self.state.pos, pos])
+        self.state.age = np.concatenate([self.state.age, np.full(len(pos), float(age))])
+
     def _release(self, dt: float) -> None:
+        if not self.releasing:
+            return
         mean = self.sc.source.release_rate * dt
         if self.fp.variable_rate:
             n = int(self.rng.poisson(mean))
@@ -259,9 +268,7 @@ class FilamentModel:
             return
         s = self.sc.source
         spread = self.params.release_spread
-        new = np.array([s.x, s.y, s.z]) + self.rng.uniform(-spread, spread, size=(n, 3))
-        self.state.pos = np.concatenate([self.state.pos, new])
-        self.state.age = np.concatenate([self.state.age, np.zeros(n)])
+        self.add_filaments(np.array([s.x, s.y, s.z]) + self.rng.uniform(-spread, spread, size=(n, 3)))
 
     def step(self, dt: float | None = None) -> None:
         """Advance all filaments by one step of ``dt`` s (default: the scenario's filament dt)."""
@@ -443,38 +450,52 @@ class GridSplatter:
         return out.astype(np.float32)
 
     def _explicit(self, out: np.ndarray, pos: np.ndarray, sigma: np.ndarray, amp: np.ndarray) -> None:
+        """Add the filaments near obstacles window by window, each (filament, grid point) pair only
+        when the segment between them clears the obstacle height map. The ray's horizontal samples
+        are shared by all levels; only the ray's height differs per level."""
         g = self.grid
         nz, ny, nx = g.shape
         cell = g.cell
+        hny, hnx = self.hmap.shape
         order = np.argsort(sigma)
-        chunk = 128
+        chunk = 256
         for k in range(0, len(order), chunk):
             sel = order[k : k + chunk]
             p, s, a = pos[sel], sigma[sel], amp[sel]
             r = int(math.ceil(self.cutoff * float(s.max()) / cell))
             offs = np.arange(-r, r + 1)
-            cx = np.round(p[:, 0] / cell - 0.5).astype(np.intp)
-            cy = np.round(p[:, 1] / cell - 0.5).astype(np.intp)
-            ixs = cx[:, None] + offs[None, :]  # (F, W)
-            iys = cy[:, None] + offs[None, :]
+            ixs = np.round(p[:, 0] / cell - 0.5).astype(np.intp)[:, None] + offs[None, :]  # (F, W)
+            iys = np.round(p[:, 1] / cell - 0.5).astype(np.intp)[:, None] + offs[None, :]
             vx = (ixs >= 0) & (ixs < nx)
             vy = (iys >= 0) & (iys < ny)
             ixc = np.clip(ixs, 0, nx - 1)
             iyc = np.clip(iys, 0, ny - 1)
-            X = g.xs[ixc][:, None, :]  # (F, 1, W)
-            Y = g.ys[iyc][:, :, None]  # (F, W, 1)
-            W = len(offs)
+            dx = g.xs[ixc] - p[:, :1]  # (F, W)
+            dy = g.ys[iyc] - p[:, 1:2]
+            d2xy = dy[:, :, None] ** 2 + dx[:, None, :] ** 2  # (F, Wy, Wx)
+            cut2 = (self.cutoff * s[:, None, None]) ** 2
+            valid = vy[:, :, None] & vx[:, None, :] & (d2xy <= cut2)
+            fi, wy, wx = np.nonzero(valid)
+            if len(fi) == 0:
+                continue
+            ddx, ddy = dx[fi, wx], dy[fi, wy]
+            length = float(np.sqrt(d2xy[fi, wy, wx].max()))
+            n_samp = max(2, int(math.ceil(length / self.los_step)) + 1)
+            fr = np.linspace(0.0, 1.0, n_samp)[1:-1]  # (K,) interior samples
+            sx = p[fi, 0][:, None] + fr[None, :] * ddx[:, None]  # (P, K)
+            sy = p[fi, 1][:, None] + fr[None, :] * ddy[:, None]
+            hx = np.clip((sx / self.res).astype(np.intp), 0, hnx - 1)
+            hy = np.clip((sy / self.res).astype(np.intp), 0, hny - 1)
+            hs = self.hmap[hy, hx]  # (P, K) obstacle tops under the ray
+            blocking = hs.max(axis=1, initial=0.0) > 0  # rays that pass over any obstacle at all
+            zf = p[fi, 2]
+            flat = iyc[fi, wy] * nx + ixc[fi, wx]
+            inv2s2 = 1.0 / (2.0 * s[fi] ** 2)
+            base = a[fi] * np.exp(-d2xy[fi, wy, wx] * inv2s2)
             for iz, z in enumerate(g.zs):
-                d2 = (X - p[:, None, None, 0]) ** 2 + (Y - p[:, None, None, 1]) ** 2 + (z - p[:, 2]) [:, None, None] ** 2
-                c = a[:, None, None] * np.exp(-d2 / (2.0 * s[:, None, None] ** 2))
-                valid = vy[:, :, None] & vx[:, None, :] & (d2 <= (self.cutoff * s[:, None, None]) ** 2)
-                fi, wy, wx = np.nonzero(valid)
-                if len(fi) == 0:
-                    continue
-                tgt = np.stack(
-                    [g.xs[ixc[fi, wx]], g.ys[iyc[fi, wy]], np.full(len(fi), z)], axis=1
-                )
-                ok = line_of_sight(self.hmap, self.res, p[fi], tgt, self.los_step)
-                fi, wy, wx = fi[ok], wy[ok], wx[ok]
-                np.add.at(out[iz], (iyc[fi, wy], ixc[fi, wx]), c[fi, wy, wx])
-            del W
+                ok = np.ones(len(fi), dtype=bool)
+                if blocking.any():
+                    zr = zf[blocking, None] + fr[None, :] * (z - zf[blocking, None])
+                    ok[blocking] = np.all(hs[blocking] <= zr, axis=1)
+                w = base * np.exp(-((z - zf) ** 2) * inv2s2)
+                out[iz] += np.bincount(flat[ok], weights=w[ok], minlength=ny * nx).reshape(ny, nx)

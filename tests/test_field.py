@@ -1,0 +1,202 @@
+import dataclasses
+import json
+import zipfile
+
+import numpy as np
+import pytest
+
+from quadgsl import QuadgslError
+from quadgsl.plume.field import FieldParams, build_field, load_field, save_field
+from quadgsl.plume.filaments import inlet_outlet_uniform_wind
+from quadgsl.scenario import Box, load_scenario, parse_scenario
+
+TINY = """
+size = [6.0, 3.0]
+height = 2.0
+duration_s = 30.0
+seed = 3
+[inlet]
+side = "west"
+[outlet]
+side = "east"
+[wind]
+speed = 0.5
+[source]
+x = 1.5
+y = 1.5
+z = 0.3
+release_rate = 20.0
+"""
+
+
+@pytest.fixture(scope="module")
+def empty15():
+    return load_field("empty15")
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    sc = parse_scenario(TINY, "tiny.toml", default_name="tiny")
+    path = tmp_path_factory.mktemp("fields") / "tiny.npz"
+    build_field(sc, path, wind=inlet_outlet_uniform_wind(sc), progress=False, wind_model="uniform")
+    return path
+
+
+def mean_map(field, cell=0.25):
+    gs = field.grid_series(cell)
+    return gs.concentration[gs.times >= field.steady_from_s].mean(axis=0)
+
+
+def test_shipped_fields_exist_for_shipped_scenarios_and_fit_the_budget():
+    from quadgsl import FIELDS, SCENARIOS
+
+    names = sorted(p.stem for p in SCENARIOS.glob("*.toml"))
+    assert {"empty15", "lab"} <= set(names)
+    total = 0
+    for name in names:
+        path = FIELDS / f"{name}.npz"
+        assert path.is_file(), name
+        total += path.stat().st_size
+    assert total <= 30e6
+
+
+def test_field_carries_its_scenario(empty15):
+    assert empty15.scenario == dataclasses.replace(load_scenario("empty15"), path=None)
+    np.testing.assert_allclose(empty15.source, [4.25, 7.25, 0.3])
+    assert empty15.times[0] == 0.0 and empty15.times[-1] == empty15.duration_s
+
+
+def test_time_averaged_plume_follows_the_wind_and_decays(empty15):
+    m = mean_map(empty15)
+    cell = 0.25
+    ys = (np.arange(m.shape[0]) + 0.5) * cell
+    mean_v_over_u = empty15.mean_wind()[1] / empty15.mean_wind()[0]
+    sx, sy = empty15.source[:2]
+    peaks = []
+    for x in (6.0, 9.0, 12.0):
+        col = m[:, int(x / cell)]
+        centroid = (col * ys).sum() / col.sum()
+        # the centreline follows the mean wind direction from the source (within one nav cell)
+        assert abs(centroid - (sy + mean_v_over_u * (x - sx))) < 0.5
+        peaks.append(col.max())
+    assert peaks[0] > peaks[1] > peaks[2] > 0
+    upwind = m[:, : int((sx - 1.0) / cell)]
+    assert upwind.max() < 1e-3 * m.max()
+
+
+def test_obstacle_casts_a_shadow():
+    sc = parse_scenario(TINY)
+    p = FieldParams(wind_cell=0.1, steady_from_s=10.0)
+    open_ = build_field(sc, params=p, progress=False)
+    boxed = build_field(dataclasses.replace(sc, obstacles=(Box(3.0, 1.5, 0.6, 0.6, 1.0),)), params=p, progress=False)
+    lee = np.array([[3.6, 1.5, 0.3]])
+    times = open_.times[open_.times >= 10.0]
+    c_open = np.mean([open_.concentration(lee, t)[0] for t in times])
+    c_boxed = np.mean([boxed.concentration(lee, t)[0] for t in times])
+    assert c_boxed < 0.6 * c_open
+    assert boxed.concentration(np.array([[3.0, 1.5, 0.3]]), 20.0)[0] == 0.0  # inside the box
+
+
+def test_sampling_interpolates_grid_and_time(empty15):
+    f = empty15
+    cell = f.conc_cell
+    # at a stored node and frame the sample is the stored value
+    ix, iy = 30, 29
+    p = np.array([[(ix + 0.5) * cell, (iy + 0.5) * cell, float(f.zs[1])]])
+    assert f.concentration(p, 100.0)[0] == pytest.approx(float(f._conc[100, 1, iy, ix]))
+    # linear in time between frames, and per-point times work
+    a, b = f.concentration(p, 100.0)[0], f.concentration(p, 101.0)[0]
+    assert f.concentration(p, 100.25)[0] == pytest.approx(0.75 * a + 0.25 * b)
+    assert f.concentration(np.vstack([p, p]), np.array([100.0, 101.0])) == pytest.approx([a, b])
+    # maps are the point samples at the navigation cell centres; grid_series matches the maps
+    cmap = f.concentration_map(100.0, cell=0.5)
+    assert cmap.shape == (30, 30)
+    assert cmap[14, 12] == pytest.approx(f.concentration(np.array([[6.25, 7.25, f.source[2]]]), 100.0)[0])
+    gs = f.grid_series(0.5)
+    k = int(np.searchsorted(gs.times, 100.0))
+    np.testing.assert_allclose(gs.concentration[k], cmap, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(gs.wind[k], f.wind_map(100.0, 0.5), rtol=1e-5, atol=1e-6)
+    assert f.wind(p, 100.0).shape == (1, 3)
+    fil = f.filaments(100.0)
+    assert fil.ndim == 2 and fil.shape[1] == 4 and len(fil) > 0
+
+
+def test_long_episodes_loop_the_stationary_part(empty15):
+    f = empty15
+    p = np.array([[8.0, 7.25, 0.3]])
+    period = f.duration_s - f.steady_from_s
+    t = f.steady_from_s + 37.0
+    assert f.concentration(p, t + 3 * period)[0] == pytest.approx(f.concentration(p, t)[0])
+    assert f.concentration(p, -5.0)[0] == f.concentration(p, 0.0)[0]
+    gs = f.grid_series(0.5)
+    assert gs.index(t + period) == gs.index(t)
+
+
+def test_builds_are_deterministic(tiny, tmp_path):
+    sc = parse_scenario(TINY, default_name="tiny")
+    again = tmp_path / "again.npz"
+    build_field(sc, again, wind=inlet_outlet_uniform_wind(sc), progress=False, wind_model="uniform")
+    a, b = load_field(tiny), load_field(again)
+    assert a.meta["sha256"] == b.meta["sha256"]
+    other = build_field(sc, None, seed=99, wind=inlet_outlet_uniform_wind(sc), progress=False)
+    assert other.meta["sha256"] != a.meta["sha256"]
+
+
+def _rewrite(src, dst, mutate):
+    with np.load(src, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    mutate(arrays)
+    with open(dst, "wb") as fh:
+        np.savez_compressed(fh, **arrays)
+
+
+def test_tampered_field_fails_checksum(tiny, tmp_path):
+    bad = tmp_path / "bad.npz"
+
+    def bump(arrays):
+        arrays["conc"] = arrays["conc"].copy()
+        arrays["conc"].flat[123] += np.float16(1.0)
+
+    _rewrite(tiny, bad, bump)
+    with pytest.raises(QuadgslError, match="bad.npz.*checksum"):
+        load_field(bad)
+
+
+def test_truncated_or_foreign_files_fail_clearly(tiny, tmp_path):
+    data = tiny.read_bytes()
+    cut = tmp_path / "cut.npz"
+    cut.write_bytes(data[: len(data) // 2])
+    with pytest.raises(QuadgslError, match="cut.npz"):
+        load_field(cut)
+    junk = tmp_path / "junk.npz"
+    junk.write_bytes(b"not a zip at all")
+    with pytest.raises(QuadgslError, match="junk.npz"):
+        load_field(junk)
+    other = tmp_path / "other.npz"
+    np.savez(other, x=np.zeros(3))
+    with pytest.raises(QuadgslError, match="not a quadgsl field"):
+        load_field(other)
+
+    def newer(arrays):
+        meta = json.loads(arrays["meta"].tobytes())
+        meta["version"] = 99
+        arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
+
+    future = tmp_path / "future.npz"
+    _rewrite(tiny, future, newer)
+    with pytest.raises(QuadgslError, match="version 99"):
+        load_field(future)
+
+
+def test_failed_write_leaves_nothing(tmp_path, tiny):
+    f = load_field(tiny)
+    target = tmp_path / "out.npz"
+    with pytest.raises(QuadgslError):
+        save_field(target, {"conc": np.zeros(1)}, f.meta)
+    assert not target.exists() and list(tmp_path.iterdir()) == []
+    assert zipfile.is_zipfile(tiny)
+
+
+def test_unknown_field_name_lists_shipped():
+    with pytest.raises(QuadgslError, match="empty15"):
+        load_field("nope_not_a_field")
