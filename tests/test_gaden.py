@@ -24,7 +24,7 @@ def _box(x0, y0, x1, y1, z1=H):
     return m
 
 
-def _make_gaden(root, with_wind=True):
+def _make_gaden(root, with_wind=True, west_door=False):
     import trimesh
 
     sd = root / "room"
@@ -33,7 +33,8 @@ def _make_gaden(root, with_wind=True):
     (sd / "simulations").mkdir()
     x1, y1 = X0 + LX, Y0 + LY
     walls = trimesh.util.concatenate([
-        _box(X0 - T, Y0 - T, X0, y1 + T),  # west
+        *([_box(X0 - T, Y0 - T, X0, Y0 + 1.4), _box(X0 - T, Y0 + 2.6, X0, y1 + T)] if west_door
+          else [_box(X0 - T, Y0 - T, X0, y1 + T)]),  # west (with a door at y 1.4..2.6)
         _box(x1, Y0 - T, x1 + T, Y0 + 1.0),  # east, south of the door
         _box(x1, Y0 + 2.0, x1 + T, y1 + T),  # east, north of the door
         _box(X0, Y0 - T, x1, Y0),  # south
@@ -42,11 +43,15 @@ def _make_gaden(root, with_wind=True):
     walls.export(sd / "cad_models" / "room_walls.stl")
     _box(2.7, 3.2, 3.3, 3.8, 1.0).export(sd / "cad_models" / "block.stl")
     _box(x1, Y0 + 1.0, x1 + T, Y0 + 2.0).export(sd / "cad_models" / "door_outlet.stl")
+    outlets = '      - "$(var pkg_dir)/scenarios/$(var scenario)/cad_models/door_outlet.stl"\n'
+    if west_door:  # GADEN lists every door as an outlet; this one is wider than the east door
+        _box(X0 - T, Y0 + 1.4, X0, Y0 + 2.6).export(sd / "cad_models" / "west_door.stl")
+        outlets += '      - "$(var pkg_dir)/scenarios/$(var scenario)/cad_models/west_door.stl"\n'
     (sd / "params" / "preproc_params.yaml").write_text(
         "gaden_preprocessing:\n  ros__parameters:\n    cell_size: 0.1\n    models:\n"
         '      - "$(var pkg_dir)/scenarios/$(var scenario)/cad_models/room_walls.stl"\n'
         '      - "$(var pkg_dir)/scenarios/$(var scenario)/cad_models/block.stl"\n'
-        '    outlets_models:\n      - "$(var pkg_dir)/scenarios/$(var scenario)/cad_models/door_outlet.stl"\n'
+        "    outlets_models:\n" + outlets +
         "    empty_point_x: 1.5\n    empty_point_y: 2.5\n    empty_point_z: 0.5\n"
     )
     (sd / "simulations" / "sim1.yaml").write_text(
@@ -101,6 +106,21 @@ def test_import_without_wind_solves_it_with_the_chosen_inlet(tmp_path):
     sc = load_scenario(res["scenario"])
     assert sc.inlet.side == "south" and sc.inlet.end == pytest.approx(LX)
     assert res["wind"] == "solved" and res["fields"] is None
+
+
+@pytest.mark.parametrize("with_wind", [True, False])
+def test_two_doors_one_is_the_inlet(tmp_path, with_wind):
+    """With CSV wind the door the air comes in through is the inlet (here the narrower east door
+    would be the outlet by width, but the CFD wind blows east, so the west door is the inlet);
+    without CSV the widest door is the outlet and the other the inlet."""
+    sd = _make_gaden(tmp_path, with_wind=with_wind, west_door=True)
+    res = import_gaden(sd, "sim1", tmp_path / "o", GadenImportParams(build_fields=False), progress=False)
+    if with_wind:
+        assert res["outlet"]["side"] == "east" and res["inlet"]["side"] == "west"
+        assert res["inlet"]["start"] == pytest.approx(1.4) and res["inlet"]["end"] == pytest.approx(2.6)
+    else:
+        assert res["outlet"]["side"] == "west" and res["inlet"]["side"] == "east"
+    assert res["ignored_outlets"] == []
 
 
 def test_cli_json(tmp_path, capsys):

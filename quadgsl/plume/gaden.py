@@ -23,13 +23,20 @@ the room is the origin):
    GADEN's occupancy grid) containing the empty point (else the source). The arena is that region's
    bounding box; every non-free cell inside it becomes an obstacle, stored in the TOML as
    axis-aligned boxes (a run-length decomposition of the mask, heights from the meshes' tops).
-3. The outlet is the footprint of the widest outlet mesh, projected on the arena wall it is
-   nearest to. quadgsl has one outlet: other outlets are reported as ignored.
+3. Each outlet mesh's footprint is projected on the arena wall it is nearest to (its cells inside
+   the arena stay open). quadgsl has one outlet and one inlet; GADEN lists every door as an
+   outlet, since its CFD case decides where air enters. So, in this order: ``inlet`` (a side)
+   given → that whole wall is the inlet and the widest opening the outlet; wind CSV present and
+   two or more openings → the opening with the most outflow in the CFD wind is the outlet, the one
+   with the most inflow the inlet; two or more openings without CSV (or with a still CSV wind) →
+   the widest is the outlet,
+   the second widest the inlet; one opening → the inlet is the whole opposite wall. Further
+   openings are reported as ignored.
 4. Wind: the CSV series of the simulation (``wind_sim_path``) or of ``preproc_params.yaml``
    (``wind_files``) regridded at the slice height; frames are ``wind_dt`` apart (``wind_time_step``
    from gaden_params.yaml, else 1 s) and looped to cover ``sim_time`` as GADEN loops them. Without
-   any CSV file the flow is solved with :mod:`quadgsl.plume.wind`: the inlet is the whole wall
-   given by ``inlet`` or, by default, the wall opposite the outlet, at ``wind_speed``.
+   any CSV file the flow is solved with :mod:`quadgsl.plume.wind` between that inlet (at
+   ``wind_speed``) and outlet.
 """
 
 from __future__ import annotations
@@ -357,6 +364,21 @@ def _wind_files(scenario_dir: Path, sim: GadenSimulation, preproc: dict[str, Any
     return []
 
 
+def _inflow(ws: WindSeries, op: Any) -> float:
+    """Mean inward normal wind (m/s) over time in the cells along opening ``op`` of the arena."""
+    ny, nx = ws.shape
+    n_along = ny if op.side in ("west", "east") else nx
+    a0 = int(np.clip(math.floor(op.start / ws.cell + 1e-6), 0, n_along - 1))
+    a1 = int(np.clip(math.ceil(op.end / ws.cell - 1e-6), a0 + 1, n_along))
+    if op.side == "west":
+        return float(ws.u[:, a0:a1, 0].mean())
+    if op.side == "east":
+        return float(-ws.u[:, a0:a1, nx - 1].mean())
+    if op.side == "south":
+        return float(ws.v[:, 0, a0:a1].mean())
+    return float(-ws.v[:, ny - 1, a0:a1].mean())
+
+
 def _loop_to(ws: WindSeries, duration: float) -> WindSeries:
     """Repeat the frames cyclically (GADEN loops its wind) so that the series covers
     ``[0, duration]``; a single frame becomes a steady wind."""
@@ -445,7 +467,11 @@ def import_gaden(
     ny, nx = free.shape
     lx, ly = nx * cell, ny * cell
     origin = (origin0[0] + ix0 * cell, origin0[1] + iy0 * cell)  # arena SW corner in GADEN's frame
-    solid = ~free
+    outlet_any = np.zeros(shape0, bool)
+    for _, fp in out_fps:
+        outlet_any |= fp
+    # outlet cells inside the arena are open (they carry the outflow), everything else not free blocks
+    solid = ~(free | outlet_any[iy0 : iy1 + 1, ix0 : ix1 + 1])
     height = ceiling - floor if ceiling > floor else 3.0
     sub_top = top[iy0 : iy1 + 1, ix0 : ix1 + 1]
     sub_top = np.where(solid & (sub_top <= 0), height, sub_top)  # enclosed pockets: full height
@@ -481,13 +507,46 @@ def import_gaden(
             f"{', '.join(str(p) for p in outlet_paths)}: no outlet crosses the slice at z = {z:g} m "
             "next to the free space (try --slice-height)"
         )
+    # wind: CSV when present, else solved
+    files = _wind_files(sdir, sim, preproc)
+    wind_kind = "csv" if files else "solved"
+    ws: WindSeries | None = None
+    if files:
+        from quadgsl.plume.openfoam import read_openfoam_series
+
+        wdt = params.wind_dt
+        if wdt is None:
+            gp = sdir / "params" / "gaden_params.yaml"
+            v = find_key(load_yaml(gp), "wind_time_step") if gp.is_file() else None
+            wdt = _number(gp, "wind_time_step", v) if v is not None else 1.0
+        ws = read_openfoam_series(files, cell=cell, dt=wdt, height=z, origin=origin, size=(lx, ly))
+        mask = ws.mask | solid
+        ws = WindSeries(ws.times, np.where(mask, 0, ws.u), np.where(mask, 0, ws.v), cell, (0.0, 0.0), mask)
+        ws = _loop_to(ws, sim.sim_time)
     candidates.sort(key=lambda c: -c[0])
+    flows = [_inflow(ws, c[2]) for c in candidates] if ws is not None else []
+    if len(candidates) >= 2 and flows and max(abs(f) for f in flows) > 1e-6:
+        # the CFD wind tells which opening lets air in: the most outflow is the outlet
+        srt = sorted(candidates, key=lambda c: _inflow(ws, c[2]))
+        candidates = [srt[0], srt[-1]] + srt[1:-1]
+        inlet_from = "csv inflow"
+    else:
+        inlet_from = "second outlet opening" if len(candidates) >= 2 else "wall opposite the outlet"
     _, outlet_path, outlet = candidates[0]
-    ignored = [str(c[1]) for c in candidates[1:]]
-    inlet_side = params.inlet or OPPOSITE[outlet.side]
-    if inlet_side == outlet.side:
-        raise QuadgslError(f"--inlet {inlet_side}: the outlet is on that wall; choose another side")
-    inlet = Opening(inlet_side, 0.0, ly if inlet_side in ("west", "east") else lx)
+    if params.inlet is not None:
+        if params.inlet == outlet.side:
+            raise QuadgslError(f"--inlet {params.inlet}: the outlet is on that wall; choose another side")
+        inlet = Opening(params.inlet, 0.0, ly if params.inlet in ("west", "east") else lx)
+        inlet_from = "--inlet"
+        ignored = [str(c[1]) for c in candidates[1:]]
+    elif len(candidates) >= 2:
+        # GADEN lists every door as an outlet; air enters the CFD case through one of them
+        inlet = candidates[1][2]
+        ignored = [str(c[1]) for c in candidates[2:]]
+    else:
+        side = OPPOSITE[outlet.side]
+        inlet = Opening(side, 0.0, ly if side in ("west", "east") else lx)
+        ignored = []
     source = (sim.source[0] - origin[0], sim.source[1] - origin[1], sim.source[2] - floor)
     name = re.sub(r"[^A-Za-z0-9_.-]+", "_", f"{sdir.name}_{simulation}")
     scenario = Scenario(
@@ -511,22 +570,6 @@ def import_gaden(
     )  # fmt: skip
     out = Path(out_dir)
     toml_path = save_scenario(scenario, out / f"{name}.toml")
-    # wind: CSV when present, else solved
-    files = _wind_files(sdir, sim, preproc)
-    wind_kind = "csv" if files else "solved"
-    ws: WindSeries | None = None
-    if files:
-        from quadgsl.plume.openfoam import read_openfoam_series
-
-        wdt = params.wind_dt
-        if wdt is None:
-            gp = sdir / "params" / "gaden_params.yaml"
-            v = find_key(load_yaml(gp), "wind_time_step") if gp.is_file() else None
-            wdt = _number(gp, "wind_time_step", v) if v is not None else 1.0
-        ws = read_openfoam_series(files, cell=cell, dt=wdt, height=z, origin=origin, size=(lx, ly))
-        mask = ws.mask | solid
-        ws = WindSeries(ws.times, np.where(mask, 0, ws.u), np.where(mask, 0, ws.v), cell, (0.0, 0.0), mask)
-        ws = _loop_to(ws, sim.sim_time)
     summary: dict[str, Any] = {
         "scenario": str(toml_path),
         "fields": None,
@@ -536,7 +579,7 @@ def import_gaden(
         "slice_height": z,
         "obstacles": len(boxes),
         "outlet": dataclasses.asdict(outlet) | {"stl": str(outlet_path)},
-        "inlet": dataclasses.asdict(inlet),
+        "inlet": dataclasses.asdict(inlet) | {"chosen_by": inlet_from},
         "wind": wind_kind,
         "wind_files": len(files),
         "ignored_outlets": ignored,

@@ -118,15 +118,29 @@ def series_files(source: str | Path | Sequence[str | Path]) -> list[Path]:
 
 
 def _slice(frame: CsvFrame, height: float | None) -> np.ndarray:
-    """Boolean row mask of the points in the horizontal layer nearest ``height`` (all rows when
-    ``height`` is None or the data are 2-D)."""
+    """Row indices of the points of the horizontal layer nearest ``height`` (all rows when
+    ``height`` is None or the data are flat). OpenFOAM meshes (snappyHexMesh) are not layered
+    exactly: the band is half the median 3-D spacing of the cell centres around ``height`` (widened
+    to one spacing when empty), and of points sharing an (x, y) the one nearest ``height`` is kept."""
+    from scipy.spatial import cKDTree
+
     z = frame.points[:, 2]
-    levels = np.unique(np.round(z, 6))
-    if height is None or len(levels) == 1:
-        return np.ones(len(z), bool)
-    lev = levels[np.argmin(np.abs(levels - height))]
-    dz = np.min(np.diff(levels)) if len(levels) > 1 else 0.0
-    return np.abs(z - lev) <= 0.5 * dz + 1e-9
+    if height is None or np.ptp(z) < 1e-9:
+        return np.arange(len(z))
+    d, _ = cKDTree(frame.points).query(frame.points, k=2)
+    spacing = float(np.median(d[:, 1]))
+    dz = np.abs(z - height)
+    rows = np.nonzero(dz <= 0.5 * spacing + 1e-9)[0]
+    if len(rows) < 3:
+        rows = np.nonzero(dz <= spacing + 1e-9)[0]
+    if len(rows) < 3:
+        raise QuadgslError(
+            f"{frame.path}: no cell centres near z = {height:g} m (z spans {z.min():g}..{z.max():g} m)"
+        )
+    rows = rows[np.argsort(dz[rows], kind="stable")]
+    key = np.round(frame.points[rows, :2] / max(1e-3 * spacing, 1e-9)).astype(np.int64)
+    _, first = np.unique(key, axis=0, return_index=True)
+    return np.sort(rows[first])
 
 
 def _barycentric(pts: np.ndarray, q: np.ndarray):
