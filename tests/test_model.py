@@ -74,6 +74,24 @@ def test_compiled_model_matches_robot_params():
     np.testing.assert_allclose(s.jnt_range[1:], m.jnt_range[1:])
 
 
+def test_robot_file_keeps_the_menagerie_element_order_and_classes():
+    import xml.etree.ElementTree as ET
+
+    from quadgsl.robot.model import ROBOT_XML
+
+    root = ET.parse(ROBOT_XML).getroot()
+    order = [child.tag for child in root]
+    assert order == ["compiler", "option", "default", "asset", "worldbody", "actuator", "sensor"]
+    assert root.find("option").get("integrator") == "implicitfast"
+    assert root.find("option").get("timestep") == "0.002"
+    classes = {d.get("class") for d in root.iter("default")}
+    assert {"quadgsl_servo", "abduction", "hip", "knee", "visual", "collision", "foot"} <= classes
+    # geoms either come from a visual or a collision class: no ad-hoc contact settings
+    for geom in root.find("worldbody").iter("geom"):
+        assert geom.get("class") in {"visual", "collision", "foot"}, geom.attrib
+        assert "contype" not in geom.attrib and "conaffinity" not in geom.attrib
+
+
 def test_forward_kinematics_of_the_model_matches_params():
     """The stance foot position computed from RobotParams equals MuJoCo's (controller IK relies on it)."""
     w = build_world()

@@ -54,6 +54,7 @@ def test_flat_map_is_zero_height_and_box_tops_raise_the_ground():
         (dict(kind="rough", bump_height=-0.01), "bump_height"),
         (dict(kind="rough", bump_spacing=0.05), "bump_spacing"),
         (dict(resolution=0), "resolution"),
+        (dict(heightfield_file="x.npz"), "heightfield_file"),
         (dict(boxes=((1, 1, 0.3, 0.3, 0),), box_heights=()), "box_heights"),
         (dict(boxes=((1, 1, -0.3, 0.3, 0),), box_heights=(0.2,)), "boxes"),
     ],

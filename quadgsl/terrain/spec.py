@@ -60,6 +60,8 @@ class TerrainSpec:
             raise QuadgslError(f"terrain kind must be one of {'|'.join(KINDS)}, got {self.kind!r}")
         if not (0 < self.resolution <= min(size) / 2):
             raise QuadgslError(f"terrain resolution must be in (0, {min(size) / 2}] m, got {self.resolution}")
+        if self.heightfield_file is not None and self.kind != "rough":
+            raise QuadgslError(f"terrain heightfield_file {self.heightfield_file} needs kind 'rough', got {self.kind!r}")
         if self.kind == "rough" and self.heightfield_file is None:
             if not (0 < self.bump_height <= hf.MAX_BUMP_HEIGHT):
                 raise QuadgslError(
