@@ -86,6 +86,8 @@ class Controller:
         self._qmin = [float(v) for v in self.kin.q_min]
         self._qmax = [float(v) for v in self.kin.q_max]
         self.body = BodyPID(c.body, self.dt)
+        lim = c.limits
+        self._slew_steps = (lim.max_accel * self.dt, lim.max_accel * self.dt, lim.max_yaw_accel * self.dt)
         self.q = np.zeros(12)
         self.reset()
 
@@ -106,12 +108,10 @@ class Controller:
 
     # ------------------------------------------------------------------ pieces
     def _slew(self, command) -> None:
-        lim = self.config.limits
-        dv = lim.max_accel * self.dt
-        dw = lim.max_yaw_accel * self.dt
-        for j, step in ((0, dv), (1, dv), (2, dw)):
-            e = command[j] - self.cmd[j]
-            self.cmd[j] += step if e > step else (-step if e < -step else e)
+        cmd = self.cmd
+        for j, step in enumerate(self._slew_steps):
+            e = command[j] - cmd[j]
+            cmd[j] += step if e > step else (-step if e < -step else e)
 
     def _ik_into(self, feet) -> bool:
         ok = True

@@ -53,10 +53,17 @@ def _config(args):
     return ControllerConfig().with_values(parse_overrides(getattr(args, "set", None)))
 
 
+def _check_terrain(name: str) -> str:
+    if name not in ("flat", "rough"):
+        raise QuadgslError(f"unknown --terrain {name!r}; choose flat or rough")
+    return name
+
+
 def cmd_walk(args: argparse.Namespace) -> int:
     from quadgsl.io import print_json
     from quadgsl.sim.walk import run_walk
 
+    _check_terrain(args.terrain)
     command = parse_command(args.command)
     seconds = _positive_seconds(args.seconds)
     if args.seed < 0:
@@ -92,6 +99,7 @@ def cmd_posture(args: argparse.Namespace) -> int:
     from quadgsl.sim.posture import run_posture
 
     seconds = _positive_seconds(args.seconds)
+    _check_terrain(args.terrain)
     if args.seed < 0:
         raise QuadgslError(f"--seed must be non-negative, got {args.seed}")
     out = run_posture(args.out, seconds=seconds, seed=args.seed, config=_config(args),
@@ -113,7 +121,7 @@ def register(subparsers) -> None:
         "walk", help="walk the full-body robot with a constant velocity command",
         description="Walk the MuJoCo quadruped under the three-layer controller with a constant "
                     "body-frame command; prints metrics (--json: one JSON object as the last line).")
-    p.add_argument("--terrain", choices=("flat", "rough"), default="flat", help="ground (default flat)")
+    p.add_argument("--terrain", default="flat", metavar="flat|rough", help="ground (default flat)")
     p.add_argument("--command", default="0.2,0,0", metavar="VX,VY,WZ",
                    help="body-frame command: forward m/s, left m/s, yaw rad/s (default 0.2,0,0)")
     p.add_argument("--seconds", type=float, default=10.0, help="simulated seconds (default 10)")
@@ -134,7 +142,7 @@ def register(subparsers) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument("--seconds", type=float, default=15.0, help="simulated seconds per run (default 15)")
     p.add_argument("--seed", type=int, default=0, help="terrain seed (default 0)")
-    p.add_argument("--terrain", choices=("flat", "rough"), default="rough", help="ground (default rough)")
+    p.add_argument("--terrain", default="rough", metavar="flat|rough", help="ground (default rough)")
     p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a controller parameter")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON line (last)")

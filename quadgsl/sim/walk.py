@@ -118,9 +118,9 @@ class Walker:
         m = self.model
         self._act = _as_slice(world.actuator_ids)
         self._dof = _as_slice(world.joint_qvel_adr)
-        self._feet = world.foot_site_ids
-        self._touch = np.array([m.sensor_adr[world._id(mujoco.mjtObj.mjOBJ_SENSOR, f"{leg}_contact")]
-                                for leg in ("FL", "FR", "RL", "RR")])
+        self._feet = _as_slice(world.foot_site_ids)
+        self._touch = _as_slice(np.array([m.sensor_adr[world._id(mujoco.mjtObj.mjOBJ_SENSOR, f"{leg}_contact")]
+                                          for leg in ("FL", "FR", "RL", "RR")]))
         self._body = world.trunk_body_id
         self._cos_fall = math.cos(math.radians(params.fall_tilt_deg))
         self.log = _Log(log_capacity)
@@ -144,7 +144,7 @@ class Walker:
         self._warn0 = self._warnings()
 
     def _warnings(self) -> int:
-        return int(sum(w.number for w in self.data.warning))
+        return int(self.data.warning.number.sum())
 
     # ------------------------------------------------------------------ one control period
     def step(self, command) -> None:
@@ -155,7 +155,7 @@ class Walker:
     def _step(self, cmd: tuple[float, float, float]) -> None:
         d = self.data
         st = self.state
-        qw, qx, qy, qz = self._quat
+        qw, qx, qy, qz = self._quat.tolist()
         st.roll = roll = math.atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
         sp = 2.0 * (qw * qy - qz * qx)
         st.pitch = pitch = math.asin(1.0 if sp > 1.0 else (-1.0 if sp < -1.0 else sp))
@@ -164,27 +164,31 @@ class Walker:
         q = self.controller.step(self.t, st, cmd)
         d.ctrl[self._act] = q
         m, step = self.model, self._mj_step
+        t_expect = d.time + 0.5 * self.dt
         for _ in range(self.substeps):
             step(m, d)
+        if d.time < t_expect:  # MuJoCo resets the state (and its clock) on a bad qpos/qvel/qacc
+            self._diverged("the simulation reset itself")
         self.t += self.dt
         self.steps += 1
-        # log
-        r = self.log.row()
-        pos = d.xpos[self._body]
-        vel, gyro = st.velocity, st.gyro
-        power = float(np.abs(d.actuator_force[self._act] * d.qvel[self._dof]).sum())
+        # log (a handful of small numpy ops: the hot loop's budget is a few tens of µs)
+        x, y, z = d.xpos[self._body].tolist()
+        vx, vy, _ = st.velocity.tolist()
+        wz = float(st.gyro[2])
+        power = float(np.dot(np.abs(d.actuator_force[self._act]), np.abs(d.qvel[self._dof])))
         feet = d.site_xpos[self._feet, :2]
         contact = d.sensordata[self._touch] > 0
         both = contact & self._contact_prev
-        if both.any():
-            dxy = feet[both] - self._feet_prev[both]
-            slip = float(np.sqrt((dxy * dxy).sum(axis=1)).mean()) / self.dt
+        nb = int(both.sum())
+        if nb:
+            dxy = feet - self._feet_prev
+            slip = float(np.dot(np.sqrt((dxy * dxy).sum(axis=1)), both)) / (nb * self.dt)
         else:
             slip = math.nan
         self._feet_prev[:] = feet
         self._contact_prev = contact
         yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-        r[:] = (self.t, pos[0], pos[1], pos[2], yaw, roll, pitch, vel[0], vel[1], gyro[2], power, slip)
+        self.log.row()[:] = (self.t, x, y, z, yaw, roll, pitch, vx, vy, wz, power, slip)
         if self.steps % self.params.check_every == 0:
             self.check()
 
@@ -193,16 +197,19 @@ class Walker:
         d = self.data
         if not np.all(np.isfinite(d.qpos)) or not np.all(np.isfinite(d.qvel)):
             raise QuadgslError(f"simulation diverged at t={self.t:.3f} s: NaN/inf in the state")
-        w = self._warnings()
-        if w > self._warn0:
-            names = [mujoco_warning_name(i) for i, s in enumerate(d.warning) if s.number > 0]
-            raise QuadgslError(f"simulation diverged at t={self.t:.3f} s: MuJoCo warning(s) "
-                               f"{', '.join(names)}")
+        if self._warnings() > self._warn0:
+            self._diverged("MuJoCo warning counters rose")
         pos = d.xpos[self._body]
         zz = d.xmat[self._body][8]
         ground = float(self.world.terrain.ground_height(pos[0], pos[1]))
         if pos[2] - ground < self.params.fall_height or zz < self._cos_fall:
             self.fallen = True
+
+    def _diverged(self, what: str) -> None:
+        d = self.data
+        names = [mujoco_warning_name(i) for i, n in enumerate(d.warning.number) if n > 0]
+        raise QuadgslError(f"simulation diverged at t={self.t:.3f} s: {what} "
+                           f"({', '.join(names) or 'no warning recorded'})")
 
     # ------------------------------------------------------------------ summaries
     def metrics(self, command, startup_s: float | None = None, wall_seconds: float | None = None) -> dict[str, Any]:

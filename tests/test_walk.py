@@ -1,0 +1,129 @@
+"""Walking on the MuJoCo world: the robot stands, walks the commanded way, does not fall; the
+CLI's walk and posture commands, including bad input; FK against MuJoCo's own site positions."""
+
+import json
+
+import mujoco
+import numpy as np
+import pytest
+
+from quadgsl import QuadgslError
+from quadgsl.cli import main
+from quadgsl.control.kinematics import LegKinematics
+from quadgsl.robot.params import DEFAULT_PARAMS, LEGS
+from quadgsl.robot.world import build_world
+from quadgsl.sim.walk import Walker, run_walk
+
+METRIC_KEYS = {"sim_seconds", "wall_seconds", "realtime_factor", "commanded", "achieved", "roll_rms_deg",
+               "pitch_rms_deg", "fell", "distance_m", "tracking_error", "mech_power_w",
+               "cost_of_transport", "foot_slip"}
+
+
+def test_fk_matches_mujoco_site_positions():
+    """Our FK agrees with MuJoCo's compiled model (catches sign/offset errors in either)."""
+    world = build_world()
+    kin = LegKinematics.from_params(DEFAULT_PARAMS)
+    m, d = world.model, world.data
+    rng = np.random.default_rng(0)
+    P = DEFAULT_PARAMS
+    for _ in range(20):
+        q = np.column_stack([rng.uniform(*P.abduction_range, 4), rng.uniform(*P.hip_range, 4),
+                             rng.uniform(*P.knee_range, 4)])
+        d.qpos[world.joint_qpos_adr] = q.ravel()
+        mujoco.mj_kinematics(m, d)
+        R = d.xmat[world.trunk_body_id].reshape(3, 3)
+        p0 = d.xpos[world.trunk_body_id]
+        feet_mj = (d.site_xpos[world.foot_site_ids] - p0) @ R  # trunk frame
+        np.testing.assert_allclose(kin.fk(q), feet_mj, atol=1e-9)
+
+
+def test_walks_forward_on_flat_ground():
+    res = run_walk("flat", (0.2, 0.0, 0.0), seconds=5.0, seed=0)
+    m = res.metrics
+    assert METRIC_KEYS <= set(m)
+    assert not m["fell"]
+    assert m["achieved"][0] == pytest.approx(0.2, rel=0.2)
+    assert abs(m["achieved"][1]) < 0.05
+    assert m["distance_m"] > 0.5
+    assert res.logs["t"].shape == (500,) and np.all(np.isfinite(res.logs["roll"]))
+
+
+@pytest.mark.parametrize("command, axis, sign", [((0.0, 0.1, 0.0), 1, 1), ((0.0, 0.0, -0.5), 2, -1),
+                                                 ((-0.15, 0.0, 0.0), 0, -1)])
+def test_walks_the_commanded_way_on_rough_ground(command, axis, sign):
+    m = run_walk("rough", command, seconds=5.0, seed=1).metrics
+    assert not m["fell"]
+    assert sign * m["achieved"][axis] > 0.7 * abs(command[axis])
+
+
+def test_same_seed_same_result_and_seeds_differ():
+    a = run_walk("rough", (0.1, 0.0, 0.0), seconds=2.0, seed=3)
+    b = run_walk("rough", (0.1, 0.0, 0.0), seconds=2.0, seed=3)
+    c = run_walk("rough", (0.1, 0.0, 0.0), seconds=2.0, seed=4)
+    np.testing.assert_array_equal(a.logs["x"], b.logs["x"])
+    assert not np.array_equal(a.logs["x"], c.logs["x"])
+
+
+def test_walker_steps_one_control_period_and_follows_command_changes():
+    world = build_world()
+    walker = Walker(world)
+    assert walker.substeps == 5  # 100 Hz control on 2 ms physics
+    yaw0 = walker.log.n
+    for _ in range(200):
+        walker.step((0.0, 0.0, 0.5))
+    for _ in range(200):
+        walker.step((0.0, 0.0, -0.5))
+    yaw = walker.log.column("yaw")
+    assert walker.log.n == 400 and yaw0 == 0
+    assert yaw[199] > yaw[0] + 0.3 and yaw[399] < yaw[199] - 0.3
+    assert walker.t == pytest.approx(4.0)
+    with pytest.raises(QuadgslError, match="vx"):
+        walker.step((9.0, 0.0, 0.0))
+
+
+def test_divergence_is_a_clear_error():
+    world = build_world()
+    walker = Walker(world)
+    walker.step((0.0, 0.0, 0.0))
+    world.data.qpos[world.root_qpos_adr + 3 : world.root_qpos_adr + 7] = np.nan
+    with pytest.raises(QuadgslError, match="diverged"):
+        walker.step((0.0, 0.0, 0.0))
+
+
+def test_cli_walk_json_last_line(capsys):
+    assert main(["walk", "--terrain", "rough", "--command", "0.1,0,0", "--seconds", "3", "--seed", "2",
+                 "--json"]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    m = json.loads(last)
+    assert METRIC_KEYS <= set(m)
+    assert m["commanded"] == [0.1, 0.0, 0.0] and m["terrain"] == "rough" and m["seed"] == 2
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--terrain", "moon"], ["terrain", "moon"]),
+    (["--command", "0.2,0"], ["--command"]),
+    (["--command", "a,b,c"], ["--command"]),
+    (["--command", "5,0,0"], ["vx", "limit"]),
+    (["--seconds", "-1"], ["--seconds", "positive"]),
+    (["--set", "gait.nope=1"], ["gait.nope", "valid names"]),
+    (["--set", "gait.period=9"], ["gait.period", "range"]),
+    (["--video", "out.gif"], ["--video", "mp4"]),
+])
+def test_cli_walk_bad_input_one_line_exit_2(capsys, argv, words):
+    assert main(["walk", "--seconds", "1", *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+    for w in words:
+        assert w in err
+
+
+def test_cli_posture_writes_png_csv_json(tmp_path, capsys):
+    out = tmp_path / "posture"
+    assert main(["posture", "--out", str(out), "--seconds", "2.5", "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert [r["motion"] for r in summary["rows"]] == ["forward", "backward", "left", "right", "ccw", "cw"]
+    for name in ("posture.png", "posture.csv", "posture.json"):
+        assert (out / name).stat().st_size > 0
+    assert (out / "posture.png").read_bytes()[:4] == b"\x89PNG"
+    lines = (out / "posture.csv").read_text().splitlines()
+    assert len(lines) == 7 and "roll_rms_deg_on" in lines[0]
