@@ -151,8 +151,11 @@ def test_velocity_command_points_at_the_target_in_the_body_frame():
     v = M.velocity_command(np.zeros(2), 0.5, np.array([1.0, 0.0]), 0.0, cfg)
     assert -cfg.max_yaw_rate <= v[2] < 0
     # the gait's lateral limit scales the command without changing its direction
-    v = M.velocity_command(np.zeros(2), 0.0, np.array([1.0, 1.0]), 0.0, cfg, limits=(0.35, 0.1))
-    assert abs(v[1]) == pytest.approx(0.1) and v[0] == pytest.approx(v[1])
+    v = M.velocity_command(np.zeros(2), 0.0, np.array([1.0, 1.0]), 0.0, cfg, limits=(0.35, 0.08))
+    assert abs(v[1]) == pytest.approx(0.08) and v[0] == pytest.approx(v[1])
+    # a diagonal shares the speed budget between the axes
+    v = M.velocity_command(np.zeros(2), 0.0, np.array([1.0, 1.0]), 0.0, cfg)
+    assert abs(v[0]) + abs(v[1]) == pytest.approx(cfg.max_l1_speed)
 
 
 @pytest.mark.parametrize(

@@ -46,6 +46,8 @@ class EpisodeTask:
     start: str
     seed: int
     max_steps: int | None = None
+    #: impose rough ground on scenarios without a ``[terrain]`` table (MissionConfig.rough_default)
+    rough: bool = False
 
 
 def parse_list(text: str, what: str) -> list[str]:
@@ -121,6 +123,7 @@ def make_tasks(
     seeds: Sequence[int],
     modes: Sequence[str] = ("e2e",),
     max_steps: int | None = None,
+    rough: bool = False,
 ) -> list[EpisodeTask]:
     """Every combination, modes innermost (so paired e2e/grid episodes sit next to each other)."""
     for m in modes:
@@ -132,7 +135,7 @@ def make_tasks(
             for pol in policies:
                 for seed in seeds:
                     for m in modes:
-                        tasks.append(EpisodeTask(m, sc, pol, st, int(seed), max_steps))
+                        tasks.append(EpisodeTask(m, sc, pol, st, int(seed), max_steps, rough))
     return tasks
 
 
@@ -156,7 +159,7 @@ def run_episode(task: EpisodeTask) -> dict[str, Any]:
 
     from quadgsl.sim.mission import MissionConfig, prepare_mission
 
-    cfg = MissionConfig()
+    cfg = MissionConfig(rough_default=task.rough)
     if task.max_steps is not None:
         cfg = dataclasses.replace(cfg, max_steps=int(task.max_steps))
     setup = prepare_mission(task.scenario, task.policy, task.start, cfg)
@@ -408,6 +411,7 @@ def add_campaign_parser(sub) -> None:
     p.add_argument("--executor", default="local", choices=("local", "ray", "serial"), help="where episodes run (default local worker processes)")
     p.add_argument("--workers", type=int, default=None, help="parallel workers (default: the cores available)")
     p.add_argument("--max-steps", type=int, default=None, help="decision budget per episode (default 450)")
+    p.add_argument("--rough", action="store_true", help="give scenarios without a [terrain] table rough ground (bumps everywhere)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object (last line)")
     p.set_defaults(func=cmd_campaign)
 
@@ -421,7 +425,7 @@ def cmd_campaign(args) -> int:
     tasks = make_tasks(
         parse_list(args.scenarios, "scenarios"), parse_list(args.policies, "policies"),
         parse_starts(args.starts),
-        parse_seeds(args.seeds), modes, args.max_steps,
+        parse_seeds(args.seeds), modes, args.max_steps, args.rough,
     )
     validate_tasks(tasks)
     rows, summary = run_campaign(tasks, args.out, args.executor, args.workers)

@@ -62,10 +62,15 @@ class MissionConfig:
     #: Walking speed command (m/s): the grid environment's speed (EnvConfig.speed), so the plume
     #: evolves alike between decisions in both; also the gait's lateral limit.
     speed: float = 0.2
-    #: Position gain (1/s) of the approach: speed = min(speed, k·distance), slows down near a centre.
-    position_gain: float = 2.5
+    #: Bound (m/s) on |vx| + |vy| of the body command: the trot tips over on flat ground at a
+    #: (0.14, 0.14) m/s diagonal command (yaw runs away, then roll), yet is steady at (0.1, 0.1) and
+    #: at 0.2 m/s along either axis (measured with quadgsl.sim.walk.Walker, 10 s runs).
+    max_l1_speed: float = 0.2
+    #: Position gain (1/s) of the approach: speed = min(speed, k·distance), slows down over the last
+    #: 0.13 m so the direction change at a cell happens slowly (fewer upsets of the trot).
+    position_gain: float = 1.5
     #: Minimum speed (m/s) on the approach so the gait never stalls short of the target.
-    min_speed: float = 0.06
+    min_speed: float = 0.05
     #: Yaw-rate feedback gain (1/s) holding the start yaw (the body is not turned).
     yaw_gain: float = 1.0
     #: Yaw-rate command limit (rad/s): small corrections only.
@@ -73,6 +78,10 @@ class MissionConfig:
     #: Arrival tolerance (m): trunk within this of the cell centre counts as arrived (about a
     #: third of a foot step; well inside the 0.5 m cell).
     arrive_tolerance: float = 0.07
+    #: Dwell (s) at each reached cell centre before the next decision, stepping in place: the trot
+    #: tips over on abrupt command reversals at full speed (measured); the real robot stops to
+    #: sample too. The dwell's samples count toward the cell's reading.
+    dwell_s: float = 0.5
     #: Radius (m) around the target centre inside which samples make the cell's recorded reading.
     reading_radius: float = 0.15
     #: Time (s) allowed to reach one neighbouring cell (a diagonal 0.71 m needs ~3 s at 0.25 m/s).
@@ -120,26 +129,33 @@ def velocity_command(
     yaw_ref: float,
     cfg: MissionConfig,
     limits: tuple[float, float] = (math.inf, math.inf),
-) -> np.ndarray:
+    hold: bool = False,
+) -> tuple[float, float, float]:
     """Body-frame command ``(vx, vy, wz)`` (m/s, m/s, rad/s) from the trunk's world position
     ``(2,)`` and yaw to a world target ``(2,)``: a world velocity pointing at the target with speed
     ``clip(position_gain·distance, min_speed, speed)`` rotated into the body frame and scaled down
-    (direction kept) to fit the gait's ``limits = (max |vx|, max |vy|)``, plus a yaw-rate feedback
-    toward ``yaw_ref``."""
-    e = np.asarray(target_xy, dtype=float) - np.asarray(position_xy, dtype=float)
-    d = float(np.hypot(e[0], e[1]))
+    (direction kept) to fit the gait's ``limits = (max |vx|, max |vy|)`` and
+    ``|vx| + |vy| <= max_l1_speed``, plus a yaw-rate feedback toward ``yaw_ref``."""
+    ex = float(target_xy[0]) - float(position_xy[0])
+    ey = float(target_xy[1]) - float(position_xy[1])
+    d = math.hypot(ex, ey)
     if d < 1e-9:
-        vw = np.zeros(2)
+        vwx = vwy = 0.0
     else:
-        vw = e / d * float(np.clip(cfg.position_gain * d, cfg.min_speed, cfg.speed))
+        speed = min(cfg.speed, cfg.position_gain * d if hold else max(cfg.min_speed, cfg.position_gain * d))
+        vwx, vwy = ex / d * speed, ey / d * speed
     c, s = math.cos(yaw), math.sin(yaw)
-    vx = c * vw[0] + s * vw[1]
-    vy = -s * vw[0] + c * vw[1]
-    scale = min(1.0, limits[0] / max(abs(vx), 1e-12), limits[1] / max(abs(vy), 1e-12))
-    vx, vy = vx * scale, vy * scale
+    vx = c * vwx + s * vwy
+    vy = -s * vwx + c * vwy
+    scale = min(
+        1.0,
+        limits[0] / max(abs(vx), 1e-12),
+        limits[1] / max(abs(vy), 1e-12),
+        cfg.max_l1_speed / max(abs(vx) + abs(vy), 1e-12),
+    )
     yaw_err = math.atan2(math.sin(yaw_ref - yaw), math.cos(yaw_ref - yaw))
-    wz = float(np.clip(cfg.yaw_gain * yaw_err, -cfg.max_yaw_rate, cfg.max_yaw_rate))
-    return np.array([vx, vy, wz])
+    wz = min(cfg.max_yaw_rate, max(-cfg.max_yaw_rate, cfg.yaw_gain * yaw_err))
+    return vx * scale, vy * scale, wz
 
 
 def cell_centre(cell_iy_ix: tuple[int, int], cell: float) -> np.ndarray:
@@ -597,7 +613,7 @@ def run_mission(
         t_abs = cfg.launch_offset_s + t  # monotonic field-clock time for the sensors
         tf = sampled.fold(t_abs)
         xyz = data.xpos[world.trunk_body_id]
-        near = float(np.hypot(xyz[0] - target_xy[0], xyz[1] - target_xy[1])) <= cfg.reading_radius
+        near = math.hypot(xyz[0] - target_xy[0], xyz[1] - target_xy[1]) <= cfg.reading_radius
         if gas_clock.due(t):
             pos = data.site_xpos[enose_id].copy()
             val = gas_reading(gas_sensor, t_abs, pos, data.site_xmat[enose_id].reshape(3, 3), sampled)
@@ -618,18 +634,19 @@ def run_mission(
         if recorder is not None:
             recorder.maybe_capture(t, tf, log_xyz)
 
+    since = [0, 0]  # first gas / wind sample of the current approach
+
     def take_reading() -> tuple[float, np.ndarray]:
         """The recorded value of the cell just reached (module docstring, item 4)."""
-        near_g = [g for g, n in zip(s_gas, s_near) if n]
+        near_g = [g for g, n in zip(s_gas[since[0]:], s_near[since[0]:]) if n]
         gas = float(np.mean(near_g)) if near_g else (s_gas[-1] if s_gas else 0.0)
-        near_w = [w for w, n in zip(w_vals, w_near) if n]
+        near_w = [w for w, n in zip(w_vals[since[1]:], w_near[since[1]:]) if n]
         wind = np.mean(near_w, axis=0) if near_w else (w_vals[-1] if w_vals else np.zeros(2))
-        s_near[:] = [False] * len(s_near)
-        w_near[:] = [False] * len(w_near)
+        since[0], since[1] = len(s_gas), len(w_vals)
         return gas, np.asarray(wind, dtype=float)
 
     # stand and settle before launch; the sensors run during the settle (field time before launch)
-    zero = np.zeros(3)
+    zero = (0.0, 0.0, 0.0)
     t = -cfg.settle_s
     while t < -1e-9:
         tick(zero, t)
@@ -682,7 +699,7 @@ def run_mission(
             while not fell:
                 xyz = data.xpos[world.trunk_body_id]
                 yaw = float(body.log.buf[body.log.n - 1, i_yaw])
-                if np.hypot(xyz[0] - target_xy[0], xyz[1] - target_xy[1]) <= cfg.arrive_tolerance:
+                if math.hypot(xyz[0] - target_xy[0], xyz[1] - target_xy[1]) <= cfg.arrive_tolerance:
                     arrived = True
                     break
                 if t - t_cell > cfg.cell_timeout_s or t >= cfg.time_limit_s:
@@ -690,9 +707,14 @@ def run_mission(
                 cmd = velocity_command(xyz[:2], yaw, target_xy, yaw_ref, cfg, limits)
                 tick(cmd, t)
                 t += body.dt
-            if not arrived:
-                if not fell:
-                    reason = "stuck" if t < cfg.time_limit_s else "time_limit"
+            t_dwell = t + cfg.dwell_s  # hold position (stepping in place) before the next decision
+            while arrived and not fell and t < t_dwell - 1e-9:
+                xyz = data.xpos[world.trunk_body_id]
+                yaw = float(body.log.buf[body.log.n - 1, i_yaw])
+                tick(velocity_command(xyz[:2], yaw, target_xy, yaw_ref, cfg, limits, hold=True), t)
+                t += body.dt
+            if not arrived or fell:
+                reason = "fell" if fell else ("stuck" if t < cfg.time_limit_s else "time_limit")
                 break
             cell = nxt
             grid_len += _grid_step_length(a) * cfg.cell

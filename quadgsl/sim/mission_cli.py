@@ -39,6 +39,7 @@ def add_run_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--video", default=None, help="write an MP4 of the run here (plume filaments, source, trail)")
     p.add_argument("--out", default=None, help="folder for plots (trajectory, distance, concentration), mission.npz and metrics.json")
     p.add_argument("--max-steps", type=int, default=None, help="decision budget (default 450, the grid environment's)")
+    p.add_argument("--rough", action="store_true", help="give a scenario without a [terrain] table rough ground (bumps everywhere)")
     p.add_argument("--json", action="store_true", help="print the metrics as one JSON object (last line)")
     p.set_defaults(func=cmd_run)
 
@@ -72,6 +73,7 @@ def run_and_save(
     max_steps: int | None = None,
     progress: bool = True,
     prefix: str = "",
+    rough: bool = False,
 ) -> tuple[Any, dict[str, Any], dict[str, str]]:
     """Validate, run one mission and write its outputs. Returns ``(result, metrics, files)`` where
     ``files`` maps an output kind to its path."""
@@ -79,7 +81,7 @@ def run_and_save(
 
     from quadgsl.sim.mission import MissionConfig, prepare_mission, run_mission
 
-    cfg = MissionConfig()
+    cfg = MissionConfig(rough_default=rough)
     if max_steps is not None:
         if max_steps < 1:
             from quadgsl import QuadgslError
@@ -142,7 +144,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     result, metrics, files = run_and_save(
         args.scenario, args.policy, args.start, args.seed, args.out, args.video, args.max_steps,
-        progress=True,
+        progress=True, rough=args.rough,
     )
     _print_summary(metrics, files)
     if args.json:
