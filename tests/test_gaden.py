@@ -149,6 +149,9 @@ def test_missing_yaml_key_names_the_file(tmp_path):
     (sd / "simulations" / "sim2.yaml").write_text("source_x: 2.0\nsource_z: 0.5\n")
     with pytest.raises(QuadgslError, match=r"sim2\.yaml.*source_y"):
         import_gaden(sd, "sim2", tmp_path / "o", GadenImportParams(build_fields=False), progress=False)
+    (sd / "simulations" / "sim3.yaml").write_text("source_x: [1, 2\n")
+    with pytest.raises(QuadgslError, match=r"sim3\.yaml.*malformed YAML"):
+        import_gaden(sd, "sim3", tmp_path / "o", GadenImportParams(build_fields=False), progress=False)
     with pytest.raises(QuadgslError, match="nosuch.yaml"):
         import_gaden(sd, "nosuch", tmp_path / "o", GadenImportParams(build_fields=False), progress=False)
 

@@ -63,8 +63,9 @@ def _run_gaden(args: argparse.Namespace) -> int:
         wind_dt=args.wind_dt,
         build_fields=not args.no_fields,
     )
+    # progress bars go to stderr, so they never mix with the --json line on stdout
     summary = import_gaden(args.scenario_dir, args.simulation, args.out, params, seed=args.seed,
-                           progress=not args.json)
+                           progress=True)
     if args.json:
         print_json(summary)
     else:
