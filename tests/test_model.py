@@ -7,8 +7,9 @@ import pytest
 
 from quadgsl.robot.model import SCENE_XML, load_scene_model
 from quadgsl.robot.params import DEFAULT_PARAMS, JOINT_NAMES, LEGS, RobotParams, ServoParams
-from quadgsl.robot.world import build_world
-from quadgsl.terrain import TerrainSpec
+from quadgsl.robot.world import ArenaParams, build_world
+from quadgsl.terrain import MeshObstacle, TerrainSpec
+from quadgsl.terrain.examples import EXAMPLE_STL
 
 
 def _step_noisy(model, data, seconds, rng, noise=0.3):
@@ -29,6 +30,8 @@ def _scenes():
         10, np.random.default_rng(0), keep_clear=(3, 3, 0.5)
     )
     yield "world-rough", build_world(rough).model
+    mesh = TerrainSpec(kind="rough", meshes=(MeshObstacle(str(EXAMPLE_STL), x=1.0, y=1.0),))
+    yield "world-rough-mesh-textured", build_world(mesh, arena=ArenaParams(ground_texture=True)).model
 
 
 @pytest.mark.parametrize("name_model", list(_scenes()), ids=lambda nm: nm[0])

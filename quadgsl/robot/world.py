@@ -36,6 +36,9 @@ class ArenaParams:
     #: Rendering grid of the floor plane (m): MuJoCo draws a plane as quads of this size, so a fine
     #: value multiplies the triangles the (software) renderer fills; 1 m costs nothing visible.
     plane_grid: float = 1.0
+    #: Checker texture on the rough ground (a motion cue in videos). Off: texture sampling on the
+    #: software renderer costs ~8 of 18 ms per 640 x 480 frame (measured on the benchmark map).
+    ground_texture: bool = False
     #: Tessellation of round geoms in renders (slices, stacks).
     render_slices: int = 16
     render_stacks: int = 8
@@ -79,8 +82,13 @@ def build_arena(terrain: TerrainSpec, arena: ArenaParams = ArenaParams()):
                    rgb2=(0.1, 0.2, 0.3), mark="edge", markrgb=(0.8, 0.8, 0.8), width=300, height=300)
     reps = (max(1.0, lx / arena.checker_tile), max(1.0, ly / arena.checker_tile))
     root.asset.add("material", name="grid", texture="grid", texrepeat=reps, reflectance=0.0)
-    # untextured: texture fetches on the software renderer cost ~1/3 of a frame; the bumps show by shading
-    root.asset.add("material", name="ground", rgba=(0.42, 0.5, 0.33, 1.0), specular=0.1, reflectance=0.0)
+    if arena.ground_texture:
+        root.asset.add("texture", name="ground", type="2d", builtin="checker", rgb1=(0.45, 0.53, 0.36),
+                       rgb2=(0.38, 0.46, 0.3), width=64, height=64)
+        root.asset.add("material", name="ground", texture="ground", texrepeat=reps, specular=0.1,
+                       reflectance=0.0)
+    else:  # the bumps show by their shading
+        root.asset.add("material", name="ground", rgba=(0.42, 0.5, 0.33, 1.0), specular=0.1, reflectance=0.0)
     root.asset.add("material", name="wood", rgba=(0.72, 0.52, 0.3, 1.0), reflectance=0.0)
     root.asset.add("material", name="mesh_obstacle", rgba=(0.6, 0.6, 0.65, 1.0), reflectance=0.0)
 

@@ -9,6 +9,7 @@ on this 2-core machine that renders 640 × 480 several times faster than the def
 
 from __future__ import annotations
 
+import os
 import shutil
 import tempfile
 import weakref
@@ -24,6 +25,27 @@ from quadgsl.io import atomic_path
 ensure_gl_backend()
 
 import mujoco  # noqa: E402  (after choosing the GL backend)
+
+
+def _headless_fallback() -> None:
+    """If mujoco chose its GLFW (windowed) context because it was imported before MUJOCO_GL was set,
+    and there is no display, switch the offscreen renderer to EGL (what ensure_gl_backend asks for)."""
+    if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
+        return
+    if os.environ.get("MUJOCO_GL", "egl").lower() != "egl":
+        return
+    try:
+        from mujoco.rendering.classic import gl_context
+    except ImportError:  # pragma: no cover - another mujoco layout
+        return
+    cls = getattr(gl_context, "GLContext", None)
+    if cls is not None and getattr(cls, "__module__", "").startswith("mujoco.glfw"):
+        from mujoco.egl import GLContext as EGLContext
+
+        gl_context.GLContext = EGLContext
+
+
+_headless_fallback()
 
 #: A callback ``fn(scene: mujoco.MjvScene, data: mujoco.MjData) -> None`` adding geoms to a frame.
 GeomCallback = Callable[["mujoco.MjvScene", "mujoco.MjData"], None]
