@@ -90,3 +90,23 @@ def test_bad_video_requests_raise_clear_errors(world, tmp_path):
         with pytest.raises(QuadgslError, match="no frames"):
             rec.save(tmp_path / "empty.mp4")
     assert not (tmp_path / "empty.mp4").exists()
+
+
+def test_video_works_when_mujoco_was_imported_before_the_gl_backend_was_chosen(tmp_path):
+    """A command that imports mujoco first (MUJOCO_GL unset, no display) still renders headless."""
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM", "DISPLAY")}
+    code = (
+        "import mujoco\n"
+        "from quadgsl.robot.world import build_world\n"
+        "from quadgsl.sim.render import VideoRecorder\n"
+        "w = build_world()\n"
+        "with VideoRecorder(w, width=160, height=120) as r:\n"
+        "    print(int(r.capture().std() > 1))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.strip().endswith("1")
