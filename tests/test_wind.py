@@ -27,17 +27,17 @@ def _box_mask(ny, nx, h, x0, y0, x1, y1):
 
 
 def test_plane_poiseuille_profile_mass_and_divergence():
-    """Channel 3 m x 1 m, uniform inflow U: the developed profile is 6·U·y(H−y)/H²."""
+    """Channel 2 m x 1 m, uniform inflow U: the developed profile is 6·U·y(H−y)/H²."""
     h, H, U = 0.05, 1.0, 0.2
-    ny, nx = int(H / h), 60
+    ny, nx = int(H / h), 40
     s = FlowSolver(np.zeros((ny, nx), bool), h, ("west", 0, H), ("east", 0, H), U, 0.0, 0, LAMINAR)
     s.advance(25.0)  # ~1.25 diffusion times H²/ν
     uc, vc = s.centre_velocity()
     y = (np.arange(ny) + 0.5) * h
     exact = 6 * U * y * (H - y) / H**2
-    err = np.abs(uc[:, 45] - exact).max() / exact.max()
+    err = np.abs(uc[:, 30] - exact).max() / exact.max()
     assert err < 0.02
-    assert np.abs(vc[:, 45]).max() < 1e-3 * U
+    assert np.abs(vc[:, 30]).max() < 1e-3 * U
     assert s.outlet_flux() == pytest.approx(s.inlet_flux(), rel=1e-9)
     assert s.inlet_flux() == pytest.approx(U * H, rel=1e-9)
     assert np.abs(s.divergence()).max() < 1e-9 * U / h
