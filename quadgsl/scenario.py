@@ -443,18 +443,24 @@ def scenario_from_dict(data: Mapping[str, Any], where: str = "<scenario>", base_
     )  # fmt: skip
 
 
+def resolve_named_file(name_or_path: str | Path, folder: Path, suffix: str, what: str) -> Path:
+    """A path to an existing file, or ``folder/NAME{suffix}`` for a bare shipped name; a clear
+    QuadgslError (listing the shipped names) otherwise."""
+    p = Path(name_or_path)
+    if p.suffix == suffix or p.exists() or "/" in str(name_or_path):
+        if not p.is_file():
+            raise QuadgslError(f"{p}: {what} file not found")
+        return p
+    cand = folder / f"{name_or_path}{suffix}"
+    if not cand.is_file():
+        known = sorted(q.stem for q in folder.glob(f"*{suffix}"))
+        raise QuadgslError(f"unknown {what} {str(name_or_path)!r} (shipped: {', '.join(known) or 'none'})")
+    return cand
+
+
 def resolve_scenario_path(name_or_path: str | Path) -> Path:
     """A path to an existing file, or ``scenarios/NAME.toml`` for a bare name."""
-    p = Path(name_or_path)
-    if p.suffix == ".toml" or p.exists() or "/" in str(name_or_path):
-        if not p.is_file():
-            raise QuadgslError(f"{p}: scenario file not found")
-        return p
-    cand = SCENARIOS / f"{name_or_path}.toml"
-    if not cand.is_file():
-        known = sorted(q.stem for q in SCENARIOS.glob("*.toml"))
-        raise QuadgslError(f"unknown scenario {str(name_or_path)!r} (shipped: {', '.join(known) or 'none'})")
-    return cand
+    return resolve_named_file(name_or_path, SCENARIOS, ".toml", "scenario")
 
 
 def parse_scenario(text: str, where: str = "<scenario>", base_dir: Path | None = None,
@@ -577,6 +583,7 @@ class FamilyParams:
     start_min_distance: float = 3.0  # starts at least this far (m) from the source: a real search
     nav_cell: float = 0.5  # sources and starts snap to this grid's cell centres (the paper's grid)
     max_tries: int = 200  # rejection-sampling attempts per object
+    terrain: TerrainParams | None = None  # rough ground for the full-body maps (seeded per scenario)
 
 
 def generate_scenario(rng: np.random.Generator, name: str, params: FamilyParams = FamilyParams(),
@@ -651,8 +658,13 @@ def generate_scenario(rng: np.random.Generator, name: str, params: FamilyParams 
         duration_s=params.duration_s,
         starts=starts,
         seed=seed,
+        terrain=None if params.terrain is None else dataclasses.replace(params.terrain, seed=seed),
         description=f"generated obstacle scenario (inlet {inlet_side}, outlet {outlet_side}, {len(boxes)} blocks)",
     )
+
+
+#: Rough ground of the held-out (test) family: the e2e targets are measured on rugged maps.
+HELD_OUT_TERRAIN = TerrainParams(kind="rough", bump_height=0.035, bump_spacing=0.3)
 
 
 def generate_family(seed: int, n: int, prefix: str = "gen", params: FamilyParams = FamilyParams()) -> list[Scenario]:

@@ -115,3 +115,14 @@ def test_generator_is_deterministic_and_valid(tmp_path):
 def test_boxes_array_layout():
     sc = dataclasses.replace(parse_scenario(BASE), obstacles=(Box(5.0, 2.0, 1.0, 2.0, 0.5, 0.3),))
     np.testing.assert_allclose(sc.boxes_array(), [[5.0, 2.0, 1.0, 2.0, 0.3]])
+
+
+def test_held_out_family_is_rugged():
+    from quadgsl.scenario import HELD_OUT_TERRAIN, FamilyParams
+
+    fam = generate_family(2, 2, "t", FamilyParams(terrain=HELD_OUT_TERRAIN))
+    assert all(sc.terrain is not None and sc.terrain.kind == "rough" for sc in fam)
+    assert fam[0].terrain.seed != fam[1].terrain.seed
+    # the shipped held-out maps are rugged, the training maps flat (the grid environment ignores ground)
+    assert all(load_scenario(f"test_{i:02d}").terrain is not None for i in range(4))
+    assert all(load_scenario(f"train_{i:02d}").terrain is None for i in range(8))

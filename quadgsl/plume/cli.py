@@ -78,6 +78,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     g.add_argument("--seed", type=int, required=True, help="family seed (same seed, same scenarios)")
     g.add_argument("--n", type=int, required=True, help="number of scenarios")
     g.add_argument("--prefix", default="gen", help="names are PREFIX_00, PREFIX_01, ...")
+    g.add_argument("--rough", action="store_true", help="give every scenario rough ground (bump 0.035 m, spacing 0.3 m)")
     g.add_argument("--out-dir", type=Path, default=Path("scenarios"), help="folder for the TOML files")
     g.set_defaults(func=_generate)
 
@@ -127,9 +128,10 @@ def _build(args: argparse.Namespace) -> int:
 
 
 def _generate(args: argparse.Namespace) -> int:
-    from quadgsl.scenario import generate_family, save_scenario
+    from quadgsl.scenario import HELD_OUT_TERRAIN, FamilyParams, generate_family, save_scenario
 
-    for sc in generate_family(args.seed, args.n, args.prefix):
+    params = FamilyParams(terrain=HELD_OUT_TERRAIN if args.rough else None)
+    for sc in generate_family(args.seed, args.n, args.prefix, params):
         print(save_scenario(sc, args.out_dir / f"{sc.name}.toml"))
     return 0
 

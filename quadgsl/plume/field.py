@@ -44,7 +44,7 @@ from quadgsl.plume.filaments import (
     bilinear_weights,
     time_bracket,
 )
-from quadgsl.scenario import Scenario, load_scenario, parse_scenario
+from quadgsl.scenario import Scenario, load_scenario, parse_scenario, resolve_named_file
 from quadgsl.terrain.occupancy import grid_shape
 
 FORMAT = "quadgsl-field"
@@ -86,16 +86,7 @@ def _checksum(arrays: dict[str, np.ndarray]) -> str:
 
 def resolve_field_path(name_or_path: str | Path) -> Path:
     """A path to an existing file, or ``fields/NAME.npz`` for a shipped scenario name."""
-    p = Path(name_or_path)
-    if p.suffix == ".npz" or p.exists() or "/" in str(name_or_path):
-        if not p.is_file():
-            raise QuadgslError(f"{p}: field file not found")
-        return p
-    cand = FIELDS / f"{name_or_path}.npz"
-    if not cand.is_file():
-        known = sorted(q.stem for q in FIELDS.glob("*.npz"))
-        raise QuadgslError(f"no shipped field {str(name_or_path)!r} (shipped: {', '.join(known) or 'none'})")
-    return cand
+    return resolve_named_file(name_or_path, FIELDS, ".npz", "field")
 
 
 @dataclass(frozen=True)
@@ -110,6 +101,10 @@ class GridSeries:
     z: float
     steady_from_s: float
     duration_s: float
+
+    def __iter__(self):
+        """Unpacks as ``times, concentration, wind``."""
+        return iter((self.times, self.concentration, self.wind))
 
     def index(self, t: float) -> int:
         """Frame index for time ``t`` (s) under the field's looping rule (nearest frame)."""
