@@ -47,11 +47,27 @@ class MeshObstacle:
 
     def footprint(self) -> np.ndarray:
         """(H, 2) counter-clockwise convex hull of the placed mesh on the ground (world x, y)."""
-        return convex_hull_2d(self.world_vertices()[:, :2])
+        return _placed(self, _mtime(self.path))[0]
 
     def top(self) -> float:
         """Highest z (m) of the placed mesh."""
-        return float(self.world_vertices()[:, 2].max())
+        return _placed(self, _mtime(self.path))[1]
+
+
+def _mtime(path: str) -> float:
+    try:
+        return Path(path).stat().st_mtime
+    except OSError:
+        return -1.0  # load_stl then raises the user-facing error
+
+
+@lru_cache(maxsize=256)
+def _placed(mesh: MeshObstacle, mtime: float) -> tuple[np.ndarray, float]:
+    """Footprint hull and top of a placed mesh (cached per placement and file version)."""
+    verts = mesh.world_vertices()
+    hull = convex_hull_2d(verts[:, :2])
+    hull.setflags(write=False)
+    return hull, float(verts[:, 2].max())
 
 
 @lru_cache(maxsize=32)
@@ -87,25 +103,17 @@ def load_stl(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
 
 
 def convex_hull_2d(points: np.ndarray) -> np.ndarray:
-    """(H, 2) counter-clockwise convex hull of ``points (N, 2)`` (monotone chain)."""
-    pts = np.unique(np.asarray(points, dtype=float), axis=0)
+    """(H, 2) counter-clockwise convex hull of ``points (N, 2)``."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    pts = np.unique(np.asarray(points, dtype=float).reshape(-1, 2), axis=0)
     if len(pts) < 3:
         return pts
-
-    def cross(o: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
-    lower: list[np.ndarray] = []
-    for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0:
-            lower.pop()
-        lower.append(p)
-    upper: list[np.ndarray] = []
-    for p in pts[::-1]:
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0:
-            upper.pop()
-        upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
+    try:
+        hull = ConvexHull(pts)
+    except QhullError:  # collinear footprint (a wall seen edge-on): no area
+        return pts[[0, -1]]
+    return pts[hull.vertices]  # scipy lists 2-D hull vertices counter-clockwise
 
 
 def inside_convex(poly: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
