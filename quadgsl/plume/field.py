@@ -196,18 +196,47 @@ class Field:
         tw = self.wrap(ts.reshape(-1))
         if len(tw) != len(p):
             raise QuadgslError(f"concentration: {len(tw)} times for {len(p)} points")
-        g = np.interp(tw, self.times, np.arange(nt, dtype=np.float64))
-        it0 = np.minimum(g.astype(np.intp), nt - 1)
-        it1 = np.minimum(it0 + 1, nt - 1)
-        wt = g - it0
-        f = self._conc.ravel()
+        return self._interp4(p, tw)
+
+    def _frame_coord(self, times: np.ndarray, tw: np.ndarray) -> np.ndarray:
+        """Fractional frame index of wrapped times ``tw`` in ``times`` (uniform spacing fast path)."""
+        n = len(times)
+        if n < 2:
+            return np.zeros(len(tw))
+        d = np.diff(times)
+        if np.allclose(d, d[0]):
+            return np.clip((tw - times[0]) / d[0], 0.0, n - 1.0)
+        return np.interp(tw, times, np.arange(n, dtype=np.float64))
+
+    def _interp4(self, p: np.ndarray, tw: np.ndarray) -> np.ndarray:
+        """Quadrilinear (t, z, y, x) interpolation of the concentration grid: one gather of the 16
+        corners per point, reduced axis by axis."""
+        conc = self._conc
+        nt, nz, ny, nx = conc.shape
+        cell = self.conc_cell
+        gx = np.clip(p[:, 0] / cell - 0.5, 0.0, nx - 1.0)
+        gy = np.clip(p[:, 1] / cell - 0.5, 0.0, ny - 1.0)
+        ix = np.minimum(gx.astype(np.intp), max(nx - 2, 0))
+        iy = np.minimum(gy.astype(np.intp), max(ny - 2, 0))
+        fx = (gx - ix).astype(np.float32)
+        fy = (gy - iy).astype(np.float32)
+        iz, _, fz = self._z_weights(p[:, 2])
+        fz = fz.astype(np.float32)
+        g = self._frame_coord(self.times, tw)
+        it = np.minimum(g.astype(np.intp), max(nt - 2, 0))
+        ft = (g - it).astype(np.float32)
+        plane = ny * nx
         vol = nz * plane
-        out = np.zeros(len(p))
-        for it, wtt in ((it0, 1 - wt), (it1, wt)):
-            for iz, wzz in ((iza, 1 - wz), (izb, wz)):
-                base = it * vol + iz * plane
-                out += wtt * wzz * (f[base + i00] * w00 + f[base + i01] * w01 + f[base + i10] * w10 + f[base + i11] * w11)
-        return out
+        steps = [(vol if nt > 1 else 0), (plane if nz > 1 else 0), (nx if ny > 1 else 0), (1 if nx > 1 else 0)]
+        offs = np.array([a * steps[0] + b * steps[1] + c * steps[2] + d * steps[3]
+                         for a in (0, 1) for b in (0, 1) for c in (0, 1) for d in (0, 1)])  # fmt: skip
+        base = ((it * nz + iz) * ny + iy) * nx + ix
+        v = conc.ravel()[base[:, None] + offs[None, :]].reshape(-1, 2, 2, 2, 2)
+        v = v[..., 0] + (v[..., 1] - v[..., 0]) * fx[:, None, None, None]
+        v = v[..., 0] + (v[..., 1] - v[..., 0]) * fy[:, None, None]
+        v = v[..., 0] + (v[..., 1] - v[..., 0]) * fz[:, None]
+        v = v[..., 0] + (v[..., 1] - v[..., 0]) * ft
+        return v.astype(np.float64)
 
     # ---- wind
     def wind(self, points: np.ndarray, t: float | np.ndarray) -> np.ndarray:
@@ -216,7 +245,7 @@ class Field:
         nt, my, mx = self._u.shape
         i00, i01, i10, i11, w00, w01, w10, w11 = bilinear_weights(p[:, 0], p[:, 1], self.wind_cell, mx, my)
         tw = self.wrap(t)
-        g = np.interp(tw, self.wind_times, np.arange(nt, dtype=np.float64))
+        g = self._frame_coord(self.wind_times, tw)
         it0 = np.minimum(g.astype(np.intp), nt - 1)
         it1 = np.minimum(it0 + 1, nt - 1)
         wt = g - it0
