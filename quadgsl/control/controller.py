@@ -19,13 +19,14 @@ The hot path is pure-Python scalar math (no numpy temporaries): ~40 µs per call
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 
 from quadgsl import QuadgslError
 from quadgsl.control.body import BodyPID, rotate_point, tilt_matrix
 from quadgsl.control.config import ControllerConfig
-from quadgsl.control.gait import TROT_OFFSETS, leg_phase, leg_velocity, raibert_touchdown, stance_point, swing_point
+from quadgsl.control.gait import TROT_OFFSETS, leg_phase, leg_velocity, raibert_touchdown, stance_point, swing_profile
 from quadgsl.control.kinematics import LegKinematics, leg_ik_scalar
 from quadgsl.robot.params import DEFAULT_PARAMS, RobotParams
 
@@ -88,6 +89,14 @@ class Controller:
         self.body = BodyPID(c.body, self.dt)
         lim = c.limits
         self._slew_steps = (lim.max_accel * self.dt, lim.max_accel * self.dt, lim.max_yaw_accel * self.dt)
+        rb, st = c.raibert, c.stance
+        self._k = SimpleNamespace(
+            period=g.period, duty=g.duty, t_stance=c.t_stance, swing_height=g.swing_height,
+            depth=st.depth, max_half_stride=st.max_half_stride,
+            max_touchdown=st.max_half_stride + rb.max_offset, kv=rb.kv, max_offset=rb.max_offset,
+            vel_alpha=self.dt / (rb.velocity_filter + self.dt), speed_ki=rb.speed_gain_ki,
+            speed_lims=(rb.speed_correction_limit, rb.speed_correction_limit, rb.yaw_correction_limit),
+            vertical_only=c.body.vertical_only)
         self.q = np.zeros(12)
         self.reset()
 
@@ -117,18 +126,19 @@ class Controller:
         ok = True
         q = self.q
         l1, l2, d = self.kin.l1, self.kin.l2, self.kin.d
+        (amin, hmin, kmin), (amax, hmax, kmax) = self._qmin, self._qmax
         for i in range(4):
             hx, hy, hz = self._hips[i]
             fx, fy, fz = feet[i]
             a, h, k, r = leg_ik_scalar(fx - hx, fy - hy, fz - hz, self._side[i], l1, l2, d)
-            ok &= r
-            for j, v in enumerate((a, h, k)):
-                lo, hi = self._qmin[j], self._qmax[j]
-                if v < lo:
-                    v, ok = lo, False
-                elif v > hi:
-                    v, ok = hi, False
-                q[3 * i + j] = v
+            if a < amin or a > amax or h < hmin or h > hmax or k < kmin or k > kmax:
+                r = False
+                a = amin if a < amin else (amax if a > amax else a)
+                h = hmin if h < hmin else (hmax if h > hmax else h)
+                k = kmin if k < kmin else (kmax if k > kmax else k)
+            ok = ok and r
+            j = 3 * i
+            q[j], q[j + 1], q[j + 2] = a, h, k
         self.last_reachable = ok
         return ok
 
@@ -136,38 +146,39 @@ class Controller:
     def step(self, t: float, state: RobotState, command) -> np.ndarray:
         """Servo targets ``(12,)`` (``data.ctrl`` order; a buffer reused between calls) for time
         ``t`` (s), estimated ``state`` and body-frame command ``(vx, vy, wz)``."""
-        c = self.config
-        g, st, rb = c.gait, c.stance, c.raibert
-        dt = self.dt
+        K = self._k
         self._slew(command)
         # velocity estimate, low-passed
         vel, gyro = state.velocity, state.gyro
-        a = dt / (rb.velocity_filter + dt)
-        meas = (float(vel[0]), float(vel[1]), float(gyro[2]))
+        a = K.vel_alpha
         vf = self.v_f
-        for j in range(3):
-            vf[j] += a * (meas[j] - vf[j])
+        vf[0] += a * (float(vel[0]) - vf[0])
+        vf[1] += a * (float(vel[1]) - vf[1])
+        vf[2] += a * (float(gyro[2]) - vf[2])
         vx, vy, wz = self.cmd
-        # optional integral speed correction against slip (applied to the stance speed)
-        if rb.speed_gain_ki > 0.0:
-            for j, cj in enumerate((vx, vy, wz)):
-                lim = rb.yaw_correction_limit if j == 2 else rb.speed_correction_limit
-                v = self.speed_i[j] + rb.speed_gain_ki * (cj - vf[j]) * dt
-                self.speed_i[j] = lim if v > lim else (-lim if v < -lim else v)
+        # integral speed correction against slip (added to the stance speed)
         si = self.speed_i
+        if K.speed_ki > 0.0:
+            g_dt = K.speed_ki * self.dt
+            for j, lim in enumerate(K.speed_lims):
+                v = si[j] + g_dt * (self.cmd[j] - vf[j])
+                si[j] = lim if v > lim else (-lim if v < -lim else v)
         svx, svy, swz = vx + si[0], vy + si[1], wz + si[2]
-        t_st = c.t_stance
-        Lmax = st.max_half_stride
+        t_st, Lmax, lim_td = K.t_stance, K.max_half_stride, K.max_touchdown
         if self.body_control:
             ur, up = self.body.update(state.roll, state.pitch, float(gyro[0]), float(gyro[1]))
             R = tilt_matrix(ur, up)
         else:
             R = None
+        vert = K.vertical_only
+        # the diagonal pairs share their phase: evaluate phase (and swing profile) once per pair
+        phases = {o: leg_phase(t, K.period, K.duty, o) for o in (0.0, 0.5)}
+        profiles: dict[float, tuple[float, float]] = {}
         feet = self.feet
-        vert = c.body.vertical_only
         for i in range(4):
             rx, ry, rz = self.ref[i]
-            in_stance, s = leg_phase(t, g.period, g.duty, TROT_OFFSETS[i])
+            o = TROT_OFFSETS[i]
+            in_stance, s = phases[o]
             off = self.off[i]
             if in_stance:
                 if not self.stance[i]:  # touchdown
@@ -179,7 +190,7 @@ class Controller:
                 if n > Lmax:
                     hx, hy = hx * Lmax / n, hy * Lmax / n
                 td = self.td[i]
-                ox, oy, oz = stance_point(s, (td[0] - hx, td[1] - hy), (hx, hy), st.depth)
+                ox, oy, oz = stance_point(s, (td[0] - hx, td[1] - hy), (hx, hy), K.depth)
             else:
                 if self.stance[i]:  # lift-off
                     self.lo[i][0], self.lo[i][1] = off
@@ -188,12 +199,16 @@ class Controller:
                 # measured linear velocity; the yaw part uses the command (the gyro's yaw rate
                 # swings at the gait frequency and would jitter every touchdown)
                 mvx, mvy = leg_velocity(vf[0], vf[1], wz, rx, ry)
-                px, py = raibert_touchdown((mvx, mvy), (dvx, dvy), t_st, rb.kv, rb.max_offset)
+                px, py = raibert_touchdown((mvx, mvy), (dvx, dvy), t_st, K.kv, K.max_offset)
                 n = (px * px + py * py) ** 0.5
-                lim = Lmax + rb.max_offset
-                if n > lim:
-                    px, py = px * lim / n, py * lim / n
-                ox, oy, oz = swing_point(s, self.lo[i], (px, py), g.swing_height)
+                if n > lim_td:
+                    px, py = px * lim_td / n, py * lim_td / n
+                prof = profiles.get(o)
+                if prof is None:
+                    prof = profiles[o] = swing_profile(s)
+                u, w = prof
+                lo = self.lo[i]
+                ox, oy, oz = lo[0] + (px - lo[0]) * u, lo[1] + (py - lo[1]) * u, K.swing_height * w
             off[0], off[1] = ox, oy
             fx, fy, fz = rx + ox, ry + oy, rz + oz
             if R is not None:

@@ -60,6 +60,9 @@ def _check_terrain(name: str) -> str:
 
 
 def cmd_walk(args: argparse.Namespace) -> int:
+    from quadgsl import ensure_gl_backend
+
+    ensure_gl_backend()  # before mujoco is first imported (the video needs the EGL context)
     from quadgsl.io import print_json
     from quadgsl.sim.walk import run_walk
 

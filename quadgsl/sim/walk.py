@@ -135,7 +135,7 @@ class Walker:
         self.reset_log()
 
     def reset_log(self) -> None:
-        self.t = 0.0
+        self.t = self.t0 = 0.0
         self.steps = 0
         self.fallen = False
         self.log.n = 0
@@ -169,8 +169,8 @@ class Walker:
             step(m, d)
         if d.time < t_expect:  # MuJoCo resets the state (and its clock) on a bad qpos/qvel/qacc
             self._diverged("the simulation reset itself")
-        self.t += self.dt
         self.steps += 1
+        self.t = self.t0 + self.steps * self.dt  # no drift from summing dt
         # log (a handful of small numpy ops: the hot loop's budget is a few tens of µs)
         x, y, z = d.xpos[self._body].tolist()
         vx, vy, _ = st.velocity.tolist()
