@@ -110,3 +110,14 @@ def test_video_works_when_mujoco_was_imported_before_the_gl_backend_was_chosen(t
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip().endswith("1")
+
+
+def test_refreshed_terrain_shows_in_the_next_frame():
+    a = TerrainSpec(size=(3, 3), kind="rough", bump_height=0.05, seed=1)
+    w = build_world(a)
+    with VideoRecorder(w, width=160, height=120, camera="overview") as rec:
+        before = rec.render().astype(int)
+        w.replace_terrain(a.with_values(seed=5))
+        rec.refresh_terrain()
+        after = rec.render().astype(int)
+    assert np.abs(after - before).mean() > 0.5

@@ -129,3 +129,19 @@ def test_only_robot_world_contacts_occur_under_noisy_motion():
                 if g in w.foot_geom_ids:
                     seen_feet.add(int(g))
     assert len(seen_feet) == len(LEGS)
+
+
+def test_replace_terrain_swaps_the_bumps_without_recompiling():
+    a = TerrainSpec(size=(3, 3), kind="rough", bump_height=0.04, seed=1)
+    w = build_world(a)
+    model = w.model
+    b = a.with_values(seed=2, bump_height=0.03)
+    w.replace_terrain(b, pose=(1.5, 1.5, 0.0))
+    assert w.model is model and w.terrain == b
+    pts = np.random.default_rng(3).uniform(0.2, 2.8, size=(50, 2))
+    sim = np.array([_ray_height(w, x, y) for x, y in pts])
+    assert np.abs(sim - b.ground_height(pts[:, 0], pts[:, 1])).max() < 0.004
+    with pytest.raises(QuadgslError, match="exceed"):
+        w.replace_terrain(a.with_values(seed=3, bump_height=0.06))
+    with pytest.raises(QuadgslError, match="layout"):
+        w.replace_terrain(TerrainSpec(size=(4, 3), kind="rough"))

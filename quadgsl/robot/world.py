@@ -277,18 +277,40 @@ class World:
         for _ in range(int(round(seconds / self.timestep))):
             mujoco.mj_step(self.model, self.data)
 
+    def replace_terrain(self, terrain: TerrainSpec, pose: Sequence[float] | None = None) -> None:
+        """Swap in another rough ground of the same layout without recompiling (dm_control style:
+        new bumps per episode): same size, heightfield shape, boxes and meshes, peak not above the
+        compiled one. Writes ``model.hfield_data`` and resets to ``pose``. A renderer made earlier
+        needs ``VideoRecorder.refresh_terrain()``. Anything else needs ``build_world``."""
+        old = self.terrain
+        same = (
+            terrain.is_rough and old.is_rough and terrain.size == old.size
+            and terrain.heights().shape == old.heights().shape
+            and terrain.boxes == old.boxes and terrain.box_heights == old.box_heights
+            and terrain.meshes == old.meshes
+        )
+        if not same:
+            raise QuadgslError("replace_terrain needs the same map layout (size, samples, boxes, meshes); "
+                               "use build_world for a different one")
+        hf = self.model.geom_dataid[self.geom_id("terrain")]
+        if terrain.peak_height > self.model.hfield_size[hf, 2] + 1e-9:
+            raise QuadgslError(f"new bumps ({terrain.peak_height:.3f} m) exceed the compiled heightfield "
+                               f"({self.model.hfield_size[hf, 2]:.3f} m); use build_world")
+        self.terrain = terrain
+        self._write_heightfield()
+        self.reset(pose)
+
     # -- internals ---------------------------------------------------------------------------------
     def _write_heightfield(self) -> None:
         if not self.terrain.is_rough:
             return
         h = self.terrain.heights()
-        peak = max(float(h.max()), 1e-4)
-        hid = self.geom_id("terrain")
-        hf = self.model.geom_dataid[hid]
+        hf = self.model.geom_dataid[self.geom_id("terrain")]
+        elevation = self.model.hfield_size[hf, 2]  # the compiled peak: data are heights / elevation
         adr = self.model.hfield_adr[hf]
         n = self.model.hfield_nrow[hf] * self.model.hfield_ncol[hf]
         # MuJoCo's hfield row 0 is at -y (south), matching heights (iy, ix) with iy = 0 at y = 0.
-        self.model.hfield_data[adr : adr + n] = (h / peak).ravel()
+        self.model.hfield_data[adr : adr + n] = (h / elevation).ravel()
 
 
 def build_world(

@@ -186,6 +186,18 @@ class VideoRecorder:
         self._writer = None
         self._tmp_file: Path | None = None
 
+    def refresh_terrain(self) -> None:
+        """Re-upload the heightfield to the GPU context after ``World.replace_terrain``."""
+        model = self.world.model
+        ctx = getattr(self.renderer, "_mjr_context", None)
+        gl = getattr(self.renderer, "_gl_context", None)
+        if ctx is None:  # pragma: no cover - another mujoco Renderer layout
+            raise QuadgslError("this mujoco Renderer does not expose its context; make a new VideoRecorder")
+        if gl is not None:
+            gl.make_current()
+        for hf in range(model.nhfield):
+            mujoco.mjr_uploadHField(model, ctx, hf)
+
     def extra_geoms(self, callback: GeomCallback) -> None:
         """Register ``callback(scene, data)``, called after the scene update of every frame."""
         self._callbacks.append(callback)
