@@ -75,8 +75,9 @@ class DQNConfig:
     eval_trials: int = 50
     #: checkpoint every this many steps.
     checkpoint_every: int = 100_000
-    #: torch threads (the machine is shared: at most 2).
-    threads: int = 2
+    #: torch threads: 1 — on the shared 2-core machine a second thread spin-waits (measured 10x slower
+    #: under load 10); at most 2 are used.
+    threads: int = 1
     seed: int = 0
 
     def to_dict(self) -> dict:
@@ -194,6 +195,21 @@ def load_policy_checkpoint(path: str | Path) -> tuple[DuelingQNet, ObsConfig, En
 
 def _np_to_torch(d: dict) -> dict:
     return {k: torch.from_numpy(np.ascontiguousarray(v)) for k, v in d.items()}
+
+
+def td_loss(q: DuelingQNet, target: DuelingQNet, batch, gamma: float, double_q: bool) -> torch.Tensor:
+    """Huber TD loss of ``batch = (obs, action, reward, done, next_obs)``; the target is
+    ``r + γ (1 − done) Q_target(s', a*)`` with ``a*`` the online argmax (double-Q) or the target's."""
+    o, a, r, d, o2 = batch
+    with torch.no_grad():
+        if double_q:
+            a2 = q(o2).argmax(dim=1, keepdim=True)
+            q2 = target(o2).gather(1, a2).squeeze(1)
+        else:
+            q2 = target(o2).max(dim=1).values
+        y = r + gamma * (1.0 - d) * q2
+    qa = q(o).gather(1, a[:, None]).squeeze(1)
+    return F.smooth_l1_loss(qa, y)
 
 
 # ------------------------------------------------------------------------------------ training
@@ -337,22 +353,13 @@ def train(
         it += 1
         # ---- learn
         if it >= learn_iters and it % cfg.train_every == 0:
-            o, a, r, d, o2 = buf.sample(cfg.batch_size, rng)
-            with torch.no_grad():
-                if cfg.double_q:
-                    a2 = q(o2).argmax(dim=1, keepdim=True)
-                    q2 = target(o2).gather(1, a2).squeeze(1)
-                else:
-                    q2 = target(o2).max(dim=1).values
-                y = r + cfg.gamma * (1.0 - d) * q2
-            qa = q(o).gather(1, a[:, None]).squeeze(1)
-            loss = F.smooth_l1_loss(qa, y)
+            loss = td_loss(q, target, buf.sample(cfg.batch_size, rng), cfg.gamma, cfg.double_q)
             opt.zero_grad()
             loss.backward()
             torch.nn.utils.clip_grad_norm_(q.parameters(), cfg.grad_clip)
             opt.step()
             updates += 1
-            losses.append(float(loss))
+            losses.append(float(loss.detach()))
             losses = losses[-200:]
             if updates % cfg.target_every == 0:
                 target.load_state_dict(q.state_dict())

@@ -52,6 +52,8 @@ class DuelingQNet(nn.Module):
             nn.Conv2d(c2, c3, kernel_size=3, stride=1), nn.ReLU(),
             nn.Flatten(),
         )
+        if cfg.window < 19:
+            raise QuadgslError(f"the CNN needs an observation window of at least 19 cells, got {cfg.window}")
         with torch.no_grad():
             n = self.features(torch.zeros(1, N_CHANNELS, cfg.window, cfg.window)).shape[1]
         self.value = nn.Sequential(nn.Linear(n, cfg.hidden), nn.ReLU(), nn.Linear(cfg.hidden, 1))

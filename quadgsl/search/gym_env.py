@@ -1,0 +1,44 @@
+"""A Gymnasium single-environment wrapper of the batched grid environment (B = 1).
+
+``GasSearchEnv(maps, config, obs_config, transforms=True)``: ``observation_space`` a Box
+``(5, N, N)`` float32 (visits/obstacles in [0, 1], log concentration ≥ 0, wind unbounded),
+``action_space`` Discrete(8) (heading 0 = east, counter-clockwise). ``reset(seed=...)`` seeds the
+episode sampler; ``info`` carries ``success`` and ``collision``.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from quadgsl.search.env import N_ACTIONS, EnvConfig, GridEnv
+from quadgsl.search.obs import CH_CONC, CH_WIND_X, CH_WIND_Y, N_CHANNELS, ObsConfig
+
+
+class GasSearchEnv(gym.Env):
+    metadata = {"render_modes": []}
+
+    def __init__(self, maps: list, config: EnvConfig = EnvConfig(), obs_config: ObsConfig = ObsConfig(),
+                 transforms: bool = True):
+        super().__init__()
+        self._maps, self._cfg, self._obs_cfg, self._transforms = list(maps), config, obs_config, transforms
+        n = obs_config.window
+        low = np.zeros((N_CHANNELS, n, n), dtype=np.float32)
+        high = np.ones((N_CHANNELS, n, n), dtype=np.float32)
+        high[CH_CONC] = np.inf
+        low[[CH_WIND_X, CH_WIND_Y]] = -np.inf
+        high[[CH_WIND_X, CH_WIND_Y]] = np.inf
+        self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
+        self.action_space = gym.spaces.Discrete(N_ACTIONS)
+        self._env = GridEnv(self._maps, 1, np.random.default_rng(), config, obs_config, transforms, autoreset=False)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self._env.rng = self.np_random
+        obs = self._env.reset()
+        return obs[0].copy(), {"success": False, "collision": False}
+
+    def step(self, action):
+        obs, reward, term, trunc, info = self._env.step(np.array([int(action)]))
+        return (obs[0].copy(), float(reward[0]), bool(term[0]), bool(trunc[0]),
+                {"success": bool(info["success"][0]), "collision": bool(info["collision"][0])})
