@@ -99,16 +99,27 @@ def ffmpeg_ready() -> str:
 def add_points(scene: "mujoco.MjvScene", points: np.ndarray, radius: float | np.ndarray,
                rgba: tuple[float, float, float, float]) -> int:
     """Append spheres at ``points (N, 3)`` (world, m) of ``radius`` (scalar or (N,)); returns how many
-    fit in the scene (geoms beyond ``scene.maxgeom`` are dropped)."""
+    fit in the scene (geoms beyond ``scene.maxgeom`` are dropped). Cost ≈ 2 µs per point (one
+    ``mjv_initGeom`` each): subsample large clouds."""
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
-    radii = np.broadcast_to(np.asarray(radius, dtype=float), (len(pts),))
-    n = min(len(pts), scene.maxgeom - scene.ngeom)
+    start = scene.ngeom
+    n = min(len(pts), scene.maxgeom - start)
+    if n <= 0:
+        return 0
+    geoms = scene.geoms  # a fresh tuple of all maxgeom wrappers per access: fetch once
     eye = np.eye(3).ravel()
     color = np.asarray(rgba, dtype=np.float32)
-    for i in range(n):
-        g = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_SPHERE, np.full(3, radii[i]), pts[i], eye, color)
-        scene.ngeom += 1
+    sphere = int(mujoco.mjtGeom.mjGEOM_SPHERE)
+    radius = np.asarray(radius, dtype=float)
+    if radius.ndim == 0:
+        size = np.full(3, float(radius))
+        for i in range(n):
+            mujoco.mjv_initGeom(geoms[start + i], sphere, size, pts[i], eye, color)
+    else:
+        sizes = np.repeat(np.broadcast_to(radius, (len(pts),))[:n, None], 3, axis=1)
+        for i in range(n):
+            mujoco.mjv_initGeom(geoms[start + i], sphere, sizes[i], pts[i], eye, color)
+    scene.ngeom = start + n
     return n
 
 
@@ -116,13 +127,19 @@ def add_polyline(scene: "mujoco.MjvScene", points: np.ndarray, width: float,
                  rgba: tuple[float, float, float, float]) -> int:
     """Append capsule segments joining consecutive ``points (N, 3)`` (world, m); returns the count."""
     pts = np.asarray(points, dtype=float).reshape(-1, 3)
-    n = min(max(len(pts) - 1, 0), scene.maxgeom - scene.ngeom)
+    start = scene.ngeom
+    n = min(max(len(pts) - 1, 0), scene.maxgeom - start)
+    if n <= 0:
+        return 0
+    geoms = scene.geoms
     color = np.asarray(rgba, dtype=np.float32)
+    capsule = int(mujoco.mjtGeom.mjGEOM_CAPSULE)
+    zeros, eye = np.zeros(3), np.eye(3).ravel()
     for i in range(n):
-        g = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.eye(3).ravel(), color)
-        mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, width, pts[i], pts[i + 1])
-        scene.ngeom += 1
+        g = geoms[start + i]
+        mujoco.mjv_initGeom(g, capsule, zeros, zeros, eye, color)
+        mujoco.mjv_connector(g, capsule, width, pts[i], pts[i + 1])
+    scene.ngeom = start + n
     return n
 
 
