@@ -108,11 +108,27 @@ def test_cli_walk_json_last_line(capsys):
     (["--set", "gait.nope=1"], ["gait.nope", "valid names"]),
     (["--set", "gait.period=9"], ["gait.period", "range"]),
     (["--video", "out.gif"], ["--video", "mp4"]),
+    (["--seconds", "abc"], ["--seconds", "number"]),
+    (["--seconds", "1e7"], ["seconds", "longest"]),
+    (["--seed", "-3"], ["--seed"]),
 ])
 def test_cli_walk_bad_input_one_line_exit_2(capsys, argv, words):
     assert main(["walk", "--seconds", "1", *argv]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "Traceback" not in err
+    for w in words:
+        assert w in err
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--workers", "0"], ["--workers"]),
+    (["--terrain", "ice"], ["terrain", "ice"]),
+    (["--seconds", "0"], ["--seconds"]),
+])
+def test_cli_posture_bad_input_one_line_exit_2(tmp_path, capsys, argv, words):
+    assert main(["posture", "--out", str(tmp_path / "p"), *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
     for w in words:
         assert w in err
 

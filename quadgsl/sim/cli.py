@@ -41,10 +41,24 @@ def parse_overrides(items: list[str] | None) -> dict[str, str]:
     return out
 
 
-def _positive_seconds(value: float, flag: str = "--seconds") -> float:
+def _positive_seconds(text, flag: str = "--seconds") -> float:
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise QuadgslError(f"{flag} must be a number, got {text!r}") from None
     if not (value > 0 and math.isfinite(value)):
         raise QuadgslError(f"{flag} must be positive, got {value}")
     return value
+
+
+def _seed(text) -> int:
+    try:
+        seed = int(text)
+    except (TypeError, ValueError):
+        raise QuadgslError(f"--seed must be a non-negative integer, got {text!r}") from None
+    if seed < 0:
+        raise QuadgslError(f"--seed must be non-negative, got {seed}")
+    return seed
 
 
 def _config(args):
@@ -69,8 +83,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
     _check_terrain(args.terrain)
     command = parse_command(args.command)
     seconds = _positive_seconds(args.seconds)
-    if args.seed < 0:
-        raise QuadgslError(f"--seed must be non-negative, got {args.seed}")
+    args.seed = _seed(args.seed)
     if args.video and not str(args.video).lower().endswith(".mp4"):
         raise QuadgslError(f"--video must be an .mp4 path, got {args.video!r}")
     config = _config(args)
@@ -103,10 +116,13 @@ def cmd_posture(args: argparse.Namespace) -> int:
 
     seconds = _positive_seconds(args.seconds)
     _check_terrain(args.terrain)
-    if args.seed < 0:
-        raise QuadgslError(f"--seed must be non-negative, got {args.seed}")
+    args.seed = _seed(args.seed)
+    try:
+        workers = int(args.workers)
+    except ValueError:
+        raise QuadgslError(f"--workers must be an integer, got {args.workers!r}") from None
     out = run_posture(args.out, seconds=seconds, seed=args.seed, config=_config(args),
-                      terrain=args.terrain, workers=args.workers, progress=True)
+                      terrain=args.terrain, workers=workers, progress=True)
     from quadgsl.io import print_json
 
     print(f"posture test: wrote {out['png']}, {out['csv']}, {out['json']}")
@@ -127,8 +143,8 @@ def register(subparsers) -> None:
     p.add_argument("--terrain", default="flat", metavar="flat|rough", help="ground (default flat)")
     p.add_argument("--command", default="0.2,0,0", metavar="VX,VY,WZ",
                    help="body-frame command: forward m/s, left m/s, yaw rad/s (default 0.2,0,0)")
-    p.add_argument("--seconds", type=float, default=10.0, help="simulated seconds (default 10)")
-    p.add_argument("--seed", type=int, default=0, help="terrain bumps and start jitter (default 0)")
+    p.add_argument("--seconds", default="10", help="simulated seconds (default 10)")
+    p.add_argument("--seed", default="0", help="terrain bumps and start jitter (default 0)")
     p.add_argument("--no-body-control", action="store_true", help="disable the roll/pitch body PID")
     p.add_argument("--video", default=None, metavar="PATH", help="write an .mp4 of the walk")
     p.add_argument("--log", default=None, metavar="PATH", help="write the per-step logs (.npz)")
@@ -143,10 +159,10 @@ def register(subparsers) -> None:
                     "ground, each with and without the body controller; writes a six-panel PNG of "
                     "roll and pitch over time and CSV/JSON tables of the RMS values.")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    p.add_argument("--seconds", type=float, default=15.0, help="simulated seconds per run (default 15)")
-    p.add_argument("--seed", type=int, default=0, help="terrain seed (default 0)")
+    p.add_argument("--seconds", default="15", help="simulated seconds per run (default 15)")
+    p.add_argument("--seed", default="0", help="terrain seed (default 0)")
     p.add_argument("--terrain", default="rough", metavar="flat|rough", help="ground (default rough)")
-    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--workers", default="1", help="worker processes (default 1)")
     p.add_argument("--set", action="append", metavar="NAME=VALUE", help="override a controller parameter")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON line (last)")
     p.set_defaults(func=cmd_posture)

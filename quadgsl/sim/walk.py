@@ -63,6 +63,8 @@ class WalkParams:
     start_xy_noise: float = 0.1
     #: Distance below which cost of transport is not reported (m): turning on the spot.
     min_cot_distance: float = 0.2
+    #: Longest walk run_walk accepts (s): bounds the preallocated log (12 floats per 10 ms).
+    max_seconds: float = 3600.0
     #: Video frame rate (fps) and size (px).
     video_fps: float = 30.0
     video_size: tuple[int, int] = (640, 480)
@@ -383,6 +385,8 @@ def run_walk(
         raise QuadgslError(f"seconds must be a number, got {seconds!r}") from None
     if not (seconds > 0 and math.isfinite(seconds)):
         raise QuadgslError(f"seconds must be positive, got {seconds}")
+    if seconds > params.max_seconds:
+        raise QuadgslError(f"seconds={seconds} exceeds the longest walk, {params.max_seconds} s")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise QuadgslError(f"seed must be a non-negative integer, got {seed!r}")
     rng = np.random.default_rng(int(seed))
