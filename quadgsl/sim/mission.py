@@ -59,13 +59,14 @@ class MissionConfig:
     max_steps: int = 450
     #: Simulated-time cap (s): 450 cells at ~3 s each plus margin; ends hopeless missions.
     time_limit_s: float = 1800.0
-    #: Walking speed command (m/s): the grid environment's speed (EnvConfig.speed), so the plume
-    #: evolves alike between decisions in both; also the gait's lateral limit.
-    speed: float = 0.2
-    #: Bound (m/s) on |vx| + |vy| of the body command: the trot tips over on flat ground at a
-    #: (0.14, 0.14) m/s diagonal command (yaw runs away, then roll), yet is steady at (0.1, 0.1) and
-    #: at 0.2 m/s along either axis (measured with quadgsl.sim.walk.Walker, 10 s runs).
-    max_l1_speed: float = 0.2
+    #: Walking speed command (m/s). The grid environment assumes 0.2 m/s (EnvConfig.speed), but the
+    #: trot survives mission-style direction changes reliably only at 0.15 m/s (measured on the lab:
+    #: yaw runaways and falls at 0.2 m/s; see docs in README e2e section).
+    speed: float = 0.15
+    #: Bound (m/s) on |vx| + |vy| of the body command: a (0.14, 0.14) m/s diagonal command lets the
+    #: trot's yaw run away and tip over on flat ground, while 0.2 m/s along either axis and
+    #: (0.1, 0.1) are steady (measured with quadgsl.sim.walk.Walker, 10 s runs); = speed.
+    max_l1_speed: float = 0.15
     #: Position gain (1/s) of the approach: speed = min(speed, k·distance), slows down over the last
     #: 0.13 m so the direction change at a cell happens slowly (fewer upsets of the trot).
     position_gain: float = 1.5
@@ -75,6 +76,9 @@ class MissionConfig:
     yaw_gain: float = 1.0
     #: Yaw-rate command limit (rad/s): small corrections only.
     max_yaw_rate: float = 0.4
+    #: Yaw error (rad) beyond which the robot stops translating and only turns back: a yaw runaway
+    #: of the trot (measured: ~2 rad/s once |yaw| passes ~0.3 rad while walking) ends in a fall.
+    yaw_pause: float = 0.25
     #: Arrival tolerance (m): trunk within this of the cell centre counts as arrived (about a
     #: third of a foot step; well inside the 0.5 m cell).
     arrive_tolerance: float = 0.07
@@ -155,6 +159,8 @@ def velocity_command(
     )
     yaw_err = math.atan2(math.sin(yaw_ref - yaw), math.cos(yaw_ref - yaw))
     wz = min(cfg.max_yaw_rate, max(-cfg.max_yaw_rate, cfg.yaw_gain * yaw_err))
+    if abs(yaw_err) > cfg.yaw_pause:
+        scale = 0.0  # turn back in place first
     return vx * scale, vy * scale, wz
 
 
