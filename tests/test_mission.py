@@ -147,12 +147,15 @@ def test_velocity_command_points_at_the_target_in_the_body_frame():
     v = M.velocity_command(np.array([1.0, 1.0]), np.pi / 2, np.array([2.0, 1.0]), np.pi / 2, cfg)
     assert v[0] == pytest.approx(0.0, abs=1e-9) and v[1] == pytest.approx(-cfg.speed)
     assert v[2] == pytest.approx(0.0)
-    # a yaw error produces a bounded corrective yaw rate toward the reference
+    # a yaw error produces a bounded corrective yaw rate toward the reference ...
+    v = M.velocity_command(np.zeros(2), 0.2, np.array([1.0, 0.0]), 0.0, cfg)
+    assert -cfg.max_yaw_rate <= v[2] < 0 and v[0] > 0
+    # ... and a large one stops the translation until the body has turned back
     v = M.velocity_command(np.zeros(2), 0.5, np.array([1.0, 0.0]), 0.0, cfg)
-    assert -cfg.max_yaw_rate <= v[2] < 0
+    assert v[0] == v[1] == 0.0 and v[2] == pytest.approx(-cfg.max_yaw_rate)
     # the gait's lateral limit scales the command without changing its direction
-    v = M.velocity_command(np.zeros(2), 0.0, np.array([1.0, 1.0]), 0.0, cfg, limits=(0.35, 0.08))
-    assert abs(v[1]) == pytest.approx(0.08) and v[0] == pytest.approx(v[1])
+    v = M.velocity_command(np.zeros(2), 0.0, np.array([1.0, 1.0]), 0.0, cfg, limits=(0.35, 0.05))
+    assert abs(v[1]) == pytest.approx(0.05) and v[0] == pytest.approx(v[1])
     # a diagonal shares the speed budget between the axes
     v = M.velocity_command(np.zeros(2), 0.0, np.array([1.0, 1.0]), 0.0, cfg)
     assert abs(v[0]) + abs(v[1]) == pytest.approx(cfg.max_l1_speed)
