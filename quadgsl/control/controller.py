@@ -19,18 +19,22 @@ The hot path is pure-Python scalar math (no numpy temporaries): ~40 µs per call
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from math import pi, sin
 from types import SimpleNamespace
 
 import numpy as np
 
 from quadgsl import QuadgslError
-from quadgsl.control.body import BodyPID, rotate_point, tilt_matrix
+from quadgsl.control.body import BodyPID, tilt_matrix
 from quadgsl.control.config import ControllerConfig
-from quadgsl.control.gait import TROT_OFFSETS, leg_phase, leg_velocity, raibert_touchdown, stance_point, swing_profile
+from quadgsl.control.gait import TROT_OFFSETS, leg_phase, swing_profile
 from quadgsl.control.kinematics import LegKinematics, leg_ik_scalar
 from quadgsl.robot.params import DEFAULT_PARAMS, RobotParams
 
 __all__ = ["RobotState", "Controller", "check_command"]
+
+#: Index of each leg's diagonal pair (0: phase offset 0, 1: offset 0.5), from TROT_OFFSETS.
+_PAIR = tuple(0 if o == 0.0 else 1 for o in TROT_OFFSETS)
 
 
 @dataclass
@@ -171,53 +175,66 @@ class Controller:
         else:
             R = None
         vert = K.vertical_only
+        half_t = 0.5 * t_st
+        g_fb = half_t + K.kv  # Raibert feedback gain on (v - v_des): (T_st/2)·v + kv·(v − v_des)
+        clip_fb = K.max_offset
+        depth, h_sw = K.depth, K.swing_height
         # the diagonal pairs share their phase: evaluate phase (and swing profile) once per pair
-        phases = {o: leg_phase(t, K.period, K.duty, o) for o in (0.0, 0.5)}
-        profiles: dict[float, tuple[float, float]] = {}
-        feet = self.feet
+        ph = (leg_phase(t, K.period, K.duty, 0.0), leg_phase(t, K.period, K.duty, 0.5))
+        prof = [None, None]
+        feet, ref, offs, tds, los, stance = self.feet, self.ref, self.off, self.td, self.lo, self.stance
+        mx, my = vf[0], vf[1]
         for i in range(4):
-            rx, ry, rz = self.ref[i]
-            o = TROT_OFFSETS[i]
-            in_stance, s = phases[o]
-            off = self.off[i]
+            rx, ry, rz = ref[i]
+            pair = _PAIR[i]
+            in_stance, s = ph[pair]
+            off = offs[i]
             if in_stance:
-                if not self.stance[i]:  # touchdown
-                    self.td[i][0], self.td[i][1] = off
-                    self.stance[i] = True
-                lvx, lvy = leg_velocity(svx, svy, swz, rx, ry)
-                hx, hy = 0.5 * t_st * lvx, 0.5 * t_st * lvy
-                n = (hx * hx + hy * hy) ** 0.5
-                if n > Lmax:
-                    hx, hy = hx * Lmax / n, hy * Lmax / n
-                td = self.td[i]
-                ox, oy, oz = stance_point(s, (td[0] - hx, td[1] - hy), (hx, hy), K.depth)
+                td = tds[i]
+                if not stance[i]:  # touchdown
+                    td[0], td[1] = off
+                    stance[i] = True
+                # leg velocity v + w × r with the slip-corrected command; half stride L = v·T_st/2
+                hx, hy = half_t * (svx - swz * ry), half_t * (svy + swz * rx)
+                n2 = hx * hx + hy * hy
+                if n2 > Lmax * Lmax:
+                    f = Lmax / n2**0.5
+                    hx, hy = hx * f, hy * f
+                # stance_point: centre td − L, x = centre + L(1 − 2s), z = −δ sin(πs)
+                k2 = 2.0 * s
+                ox, oy, oz = td[0] - hx * k2, td[1] - hy * k2, -depth * sin(pi * s)
             else:
-                if self.stance[i]:  # lift-off
-                    self.lo[i][0], self.lo[i][1] = off
-                    self.stance[i] = False
-                dvx, dvy = leg_velocity(vx, vy, wz, rx, ry)
-                # measured linear velocity; the yaw part uses the command (the gyro's yaw rate
-                # swings at the gait frequency and would jitter every touchdown)
-                mvx, mvy = leg_velocity(vf[0], vf[1], wz, rx, ry)
-                px, py = raibert_touchdown((mvx, mvy), (dvx, dvy), t_st, K.kv, K.max_offset)
-                n = (px * px + py * py) ** 0.5
-                if n > lim_td:
-                    px, py = px * lim_td / n, py * lim_td / n
-                prof = profiles.get(o)
-                if prof is None:
-                    prof = profiles[o] = swing_profile(s)
-                u, w = prof
-                lo = self.lo[i]
-                ox, oy, oz = lo[0] + (px - lo[0]) * u, lo[1] + (py - lo[1]) * u, K.swing_height * w
+                lo = los[i]
+                if stance[i]:  # lift-off
+                    lo[0], lo[1] = off
+                    stance[i] = False
+                # Raibert touchdown (raibert_touchdown, inlined): desired leg velocity from the
+                # command; measured from the velocity estimate with the commanded yaw part (the
+                # gyro's yaw rate swings at the gait frequency and would jitter every touchdown)
+                dvx, dvy = vx - wz * ry, vy + wz * rx
+                ex, ey = g_fb * ((mx - wz * ry) - dvx), g_fb * ((my + wz * rx) - dvy)
+                ex = clip_fb if ex > clip_fb else (-clip_fb if ex < -clip_fb else ex)
+                ey = clip_fb if ey > clip_fb else (-clip_fb if ey < -clip_fb else ey)
+                px, py = half_t * dvx + ex, half_t * dvy + ey
+                n2 = px * px + py * py
+                if n2 > lim_td * lim_td:
+                    f = lim_td / n2**0.5
+                    px, py = px * f, py * f
+                pr = prof[pair]
+                if pr is None:
+                    pr = prof[pair] = swing_profile(s)
+                u, w = pr
+                ox, oy, oz = lo[0] + (px - lo[0]) * u, lo[1] + (py - lo[1]) * u, h_sw * w
             off[0], off[1] = ox, oy
             fx, fy, fz = rx + ox, ry + oy, rz + oz
             if R is not None:
                 if vert:
                     fz = R[6] * fx + R[7] * fy + R[8] * fz
                 else:
-                    fx, fy, fz = rotate_point(R, fx, fy, fz)
-            f = feet[i]
-            f[0], f[1], f[2] = fx, fy, fz
+                    fx, fy, fz = (R[0] * fx + R[1] * fy + R[2] * fz, R[3] * fx + R[4] * fy + R[5] * fz,
+                                  R[6] * fx + R[7] * fy + R[8] * fz)
+            f3 = feet[i]
+            f3[0], f3[1], f3[2] = fx, fy, fz
         self._ik_into(feet)
         self.t_last = t
         return self.q
