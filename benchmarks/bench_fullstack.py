@@ -43,7 +43,9 @@ def main(argv=None) -> int:
     from quadgsl.robot.world import build_world
     from quadgsl.terrain.spec import TerrainSpec
 
-    out = {}
+    import os
+
+    out = {"load_average_start": os.getloadavg()[0]}
     for kind in ("flat", "rough"):
         spec = TerrainSpec(size=(10.0, 10.0), kind=kind, seed=0)
         world = build_world(spec, start=(2.0, 5.0, 0.0))
@@ -62,6 +64,7 @@ def main(argv=None) -> int:
         print(f"{kind:5s}: full stack {r['full_realtime_factor']:.1f}x real time (wall {r['full_realtime_factor_wall']:.1f}x), "
               f"bare mj_step {r['bare_realtime_factor']:.1f}x (wall {r['bare_realtime_factor_wall']:.1f}x), "
               f"ratio {r['ratio']:.2f}")
+    out["load_average_end"] = os.getloadavg()[0]
     if args.json:
         print_json(out)
     return 0
