@@ -3,7 +3,9 @@
 
 Open field, uniform wind, no wind meander (pompy's boundary noise gain 0), the same puff physics
 on both sides: initial radius σ0 = 0.1 m, growth γ = 1e-3 m²/s, 10 puffs/s (Poisson), centre-relative
-random walk 0.02 m per axis per 0.1 s step, source at (1, 0, 0.3) m (pompy's frame: y ∈ [−5, 5]).
+random walk 0.02 m per axis per 0.1 s step, source at (1, 0, z) m (pompy's frame: y ∈ [−5, 5]),
+z = 1.5 m by default (away from the floor: pompy has none, quadgsl's floor stops filaments, which
+keeps more gas near a low source: try ``--source-z 0.3``).
 Reported side by side: the time-averaged concentration on the centreline (y = 0, z = 0.3 m) and
 the plume width (crosswind standard deviation of the time-averaged profile) at several distances
 downwind, plus each model's wall time.
@@ -30,7 +32,7 @@ GAMMA = 1e-3  # m²/s
 RATE = 10.0  # puffs / s
 NOISE = 0.02  # m per axis per step
 DT = 0.1  # s
-SRC = (1.0, 0.0, 0.3)
+SRC = [1.0, 0.0, 1.5]  # z: well above the floor by default (--source-z); pompy has no floor
 XS = (2.0, 4.0, 6.0, 8.0, 10.0)  # m (pompy frame): distances 1..9 m downwind
 YS = np.linspace(-3.0, 3.0, 121)
 
@@ -107,7 +109,7 @@ def run_pompy(seconds, avg_from, seed):
     wind_region = models.Rectangle(0.0, 12.0, -5.0, 5.0)
     wind = models.WindModel(wind_region, 21, 21, u_av=U, v_av=0.0, noise_gain=0.0, rng=rng)
     plume = models.PlumeModel(
-        wind_region, SRC, wind, model_z_disp=True, centre_rel_diff_scale=NOISE / DT,
+        wind_region, tuple(SRC), wind, model_z_disp=True, centre_rel_diff_scale=NOISE / DT,
         puff_init_rad=SIGMA0, puff_spread_rate=GAMMA, puff_release_rate=RATE, init_num_puffs=0,
         max_num_puffs=5000, rng=rng,
     )  # fmt: skip
@@ -137,7 +139,9 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=120.0, help="simulated seconds (default 120)")
     ap.add_argument("--average-from", type=float, default=30.0, help="start of the time average (s)")
     ap.add_argument("--seed", type=int, default=0, help="random seed")
+    ap.add_argument("--source-z", type=float, default=1.5, help="source height (m, default 1.5)")
     args = ap.parse_args()
+    SRC[2] = args.source_z
     t0 = time.perf_counter()
     ours = summarise(run_quadgsl(args.seconds, args.average_from, args.seed))
     t1 = time.perf_counter()
@@ -156,7 +160,7 @@ def main() -> None:
     print(json.dumps({
         "downwind_m": dist, "quadgsl": ours, "pompy": theirs, "centreline_ratio": ratio_c,
         "width_ratio": ratio_w, "quadgsl_s": round(t1 - t0, 2), "pompy_s": round(t2 - t1, 2),
-        "seconds": args.seconds, "average_from": args.average_from,
+        "seconds": args.seconds, "average_from": args.average_from, "source_z": args.source_z,
     }))  # fmt: skip
 
 
