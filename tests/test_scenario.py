@@ -126,3 +126,33 @@ def test_held_out_family_is_rugged():
     # the shipped held-out maps are rugged, the training maps flat (the grid environment ignores ground)
     assert all(load_scenario(f"test_{i:02d}").terrain is not None for i in range(4))
     assert all(load_scenario(f"train_{i:02d}").terrain is None for i in range(8))
+
+
+def _mesh_scenario(tmp_path, stl_name):
+    text = BASE + f'[[meshes]]\npath = "{stl_name}"\noffset = [6.0, 4.0, 0.0]\n'
+    p = tmp_path / "mesh.toml"
+    p.write_text(text)
+    return load_scenario(p)
+
+
+def test_stl_mesh_obstacles_block_like_boxes(tmp_path):
+    import trimesh
+
+    from quadgsl.plume.filaments import obstacle_height_map
+
+    trimesh.creation.box(extents=(1.0, 2.0, 0.8)).export(tmp_path / "block.stl")  # centred at the origin
+    sc = _mesh_scenario(tmp_path, "block.stl")
+    h = obstacle_height_map(sc, 0.1)
+    assert h[40, 60] == pytest.approx(0.4, abs=1e-6)  # top of a box centred at z = 0, moved to (6, 4)
+    assert h[40, 70] == 0.0 and h[52, 60] == 0.0
+    occ = sc.occupancy(0.5)
+    assert occ[8, 12] and not occ[8, 14] and not occ[2, 2]
+
+
+def test_malformed_stl_is_one_clear_error(tmp_path):
+    (tmp_path / "broken.stl").write_bytes(b"solid x\nfacet normal 0 0 1\n outer loop\n vertex 0 0\nendsolid\n")
+    sc = _mesh_scenario(tmp_path, "broken.stl")
+    with pytest.raises(QuadgslError, match="broken.stl.*malformed STL"):
+        sc.occupancy(0.5)
+    with pytest.raises(QuadgslError, match="meshes\\[0\\].path.*not found"):
+        _mesh_scenario(tmp_path, "missing.stl")

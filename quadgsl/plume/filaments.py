@@ -137,9 +137,36 @@ def inlet_outlet_uniform_wind(scenario: Scenario, cell: float = 0.5) -> GridWind
 # obstacles
 
 
+def _top_surface(hmap: np.ndarray, tris: np.ndarray, res: float) -> None:
+    """Raise ``hmap (ny, nx)`` to the highest point of triangles ``tris (F, 3, 3)`` above each cell
+    centre (a vertical ray cast per cell, triangle by triangle over its bounding box)."""
+    ny, nx = hmap.shape
+    for tri in tris:
+        (xa, ya, za), (xb, yb, zb), (xc, yc, zc) = tri
+        det = (yb - yc) * (xa - xc) + (xc - xb) * (ya - yc)
+        if abs(det) < 1e-12:
+            continue  # vertical or degenerate: seen edge-on from above
+        i0 = max(0, int(math.floor(min(xa, xb, xc) / res - 0.5)))
+        i1 = min(nx - 1, int(math.ceil(max(xa, xb, xc) / res - 0.5)))
+        j0 = max(0, int(math.floor(min(ya, yb, yc) / res - 0.5)))
+        j1 = min(ny - 1, int(math.ceil(max(ya, yb, yc) / res - 0.5)))
+        if i1 < i0 or j1 < j0:
+            continue
+        gx, gy = np.meshgrid((np.arange(i0, i1 + 1) + 0.5) * res, (np.arange(j0, j1 + 1) + 0.5) * res)
+        l1 = ((yb - yc) * (gx - xc) + (xc - xb) * (gy - yc)) / det
+        l2 = ((yc - ya) * (gx - xc) + (xa - xc) * (gy - yc)) / det
+        l3 = 1.0 - l1 - l2
+        inside = (l1 >= -1e-9) & (l2 >= -1e-9) & (l3 >= -1e-9)
+        if inside.any():
+            z = np.maximum(l1 * za + l2 * zb + l3 * zc, 0.0)
+            sub = hmap[j0 : j1 + 1, i0 : i1 + 1]
+            sub[inside] = np.maximum(sub[inside], z[inside])
+
+
 def mesh_height_map(scenario: Scenario, resolution: float) -> np.ndarray:
     """Top height (m) of the scenario's STL meshes over each ``resolution`` cell, ``(ny, nx)``
-    (0 where no mesh is above the ground). Rays are cast straight down through the cell centres."""
+    (0 where no mesh is above the ground): the highest surface straight above each cell centre.
+    A malformed STL raises QuadgslError naming the file."""
     ny, nx = grid_shape(scenario.size, resolution)
     hmap = np.zeros((ny, nx))
     if not scenario.meshes:
@@ -156,19 +183,7 @@ def mesh_height_map(scenario: Scenario, resolution: float) -> np.ndarray:
         mesh = mesh.copy()
         mesh.apply_scale(m.scale)
         mesh.apply_translation(m.offset)
-        (x0, y0, _), (x1, y1, z1) = mesh.bounds
-        ix = np.arange(max(0, int(x0 / resolution)), min(nx, int(math.ceil(x1 / resolution))))
-        iy = np.arange(max(0, int(y0 / resolution)), min(ny, int(math.ceil(y1 / resolution))))
-        if len(ix) == 0 or len(iy) == 0:
-            continue
-        gx, gy = np.meshgrid((ix + 0.5) * resolution, (iy + 0.5) * resolution)
-        origins = np.stack([gx.ravel(), gy.ravel(), np.full(gx.size, z1 + 1.0)], axis=1)
-        dirs = np.tile([0.0, 0.0, -1.0], (len(origins), 1))
-        locs, ray_idx, _ = mesh.ray.intersects_location(origins, dirs, multiple_hits=False)
-        top = np.zeros(len(origins))
-        np.maximum.at(top, ray_idx, np.maximum(locs[:, 2], 0.0))
-        sub = hmap[np.ix_(iy, ix)]
-        hmap[np.ix_(iy, ix)] = np.maximum(sub, top.reshape(gx.shape))
+        _top_surface(hmap, np.asarray(mesh.triangles, dtype=float), resolution)
     return hmap
 
 
