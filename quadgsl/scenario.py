@@ -636,6 +636,11 @@ def generate_scenario(rng: np.random.Generator, name: str, params: FamilyParams 
         boxes.append(box)
     starts: dict[str, tuple[float, float]] = {}
     probe = Scenario(name, (lx, ly), inlet, outlet, Source(sx_, sy_, sz), obstacles=tuple(boxes))
+    # starts must be reachable from the source on the navigation grid (8-connected free cells)
+    from scipy import ndimage
+
+    components, _ = ndimage.label(~probe.occupancy(params.nav_cell), structure=np.ones((3, 3)))
+    source_component = components[int(sy_ / params.nav_cell), int(sx_ / params.nav_cell)]
     for k in range(params.n_starts):
         for _ in range(params.max_tries):
             x, y = (float(v) for v in rng.uniform([0.0, 0.0], [lx, ly]))
@@ -643,7 +648,8 @@ def generate_scenario(rng: np.random.Generator, name: str, params: FamilyParams 
             y = (math.floor(y / params.nav_cell) + 0.5) * params.nav_cell
             if math.hypot(x - sx_, y - sy_) < params.start_min_distance:
                 continue
-            if probe.is_free(x, y, 0.0, params.start_clearance):
+            reachable = components[int(y / params.nav_cell), int(x / params.nav_cell)] == source_component
+            if reachable and probe.is_free(x, y, 0.0, params.start_clearance):
                 starts[f"s{k}"] = (x, y)
                 break
     return Scenario(

@@ -110,6 +110,12 @@ def test_generator_is_deterministic_and_valid(tmp_path):
         occ = occupancy_grid(sc.size, sc.boxes_array(), 0.5)
         strip = {"west": occ[:, :2], "east": occ[:, -2:], "south": occ[:2], "north": occ[-2:]}
         assert not strip[sc.inlet.side].any() and not strip[sc.outlet.side].any()
+        # every start is reachable from the source through free navigation cells
+        from scipy import ndimage
+
+        comp, _ = ndimage.label(~occ, structure=np.ones((3, 3)))
+        src = comp[int(sc.source.y / 0.5), int(sc.source.x / 0.5)]
+        assert src > 0 and all(comp[int(y / 0.5), int(x / 0.5)] == src for x, y in sc.starts.values())
 
 
 def test_boxes_array_layout():
