@@ -60,8 +60,9 @@ class BaselineParams:
     spiral_m: float = 1.0
     spiral_growth_m: float = 0.4
     #: infotaxis: turbulent diffusivity (m²/s), particle lifetime (s), sensor radius (m) and
-    #: emission rate (hits/s): a narrow plume of a few metres, typical of 0.1–0.5 m/s indoor flow.
-    diffusivity: float = 0.05
+    #: emission rate (hits/s). D = 0.2 m²/s: tuned on empty15 (0.05 m²/s gave a plume model so
+    #: narrow that the posterior collapsed: 15 % success on 20 trials, 100 % with 0.2 on 16).
+    diffusivity: float = 0.2
     lifetime: float = 100.0
     sensor_radius: float = 0.25
     emission: float = 1.0

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import time
 from pathlib import Path
 
 from quadgsl import QuadgslError
@@ -86,7 +87,7 @@ def cmd_train(args) -> int:
     summary = {"out": args.out, "steps": res.steps, "seconds": round(res.seconds, 1), "policy": res.policy_path,
                "curve": res.curve_path, "final_eval": res.final_eval}
     if args.json:
-        print_json(summary)
+        print_json(_finite(summary))
     else:
         print(json.dumps(summary, indent=1))
     return 0
@@ -103,9 +104,11 @@ def cmd_eval(args) -> int:
     maps = _load_all(args.scenarios, args.dilate)
     summaries, all_trials = [], {}
     for spec, pol in zip(args.policy, policies):
+        t0 = time.perf_counter()
         s, trials = evaluate_policy(pol, maps, args.trials, seed=args.seed, progress=True,
                                     record=args.out is not None, return_trials=True)
         s["policy"] = spec
+        s["seconds"] = round(time.perf_counter() - t0, 2)
         s["scenarios"] = [m.name for m in maps]
         summaries.append(s)
         all_trials[spec] = trials
@@ -137,7 +140,7 @@ def cmd_eval(args) -> int:
                                   title=f"{spec} on {m.name}")
     result = summaries[0] if len(summaries) == 1 else {**summaries[0], "results": summaries}
     if args.json:
-        print_json(result)
+        print_json(_finite(result))
     return 0
 
 
@@ -151,3 +154,16 @@ def cmd_export_onnx(args) -> int:
     else:
         print(f"wrote {res['out']} (max |onnx − torch| = {res['max_abs_diff']:.2e}, same actions: {res['same_actions']})")
     return 0
+
+
+def _finite(obj):
+    """NaN/inf → None so that the JSON line is strict JSON (e.g. no successful trial → no overhead)."""
+    import math
+
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj

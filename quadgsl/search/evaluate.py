@@ -6,7 +6,7 @@ start time drawn uniformly in the looped stationary part, then the policy until 
 collision or the step limit (450). Overhead rate of a successful trial = path length walked /
 A* shortest path (8-connected, diagonal √2) from the start to the success region (the source
 cell or a neighbour). A start is "upwind" when it lies on the upwind side of the source:
-``(start − source) · mean_wind > 0`` (mean wind over the map's free cells and looped frames).
+``(start − source) · mean_wind < 0`` (the gas drifts away from such a start; mean wind over the map's free cells and looped frames).
 Trials are drawn with ``numpy.random.default_rng(seed)``: same seed → same starts.
 """
 
@@ -55,7 +55,7 @@ def plan_trials(maps: list, trials: int, seed: int) -> list[Trial]:
         sy, sx = m.source_cell
         for k, t in zip(pick, t0):
             iy, ix = (int(v) for v in starts[k])
-            upwind = float((ix - sx) * wind[0] + (iy - sy) * wind[1]) > 0
+            upwind = float((ix - sx) * wind[0] + (iy - sy) * wind[1]) < 0
             out.append(Trial(m.name, (iy, ix), float(t), upwind, astar(m.occupancy, (iy, ix), goals)))
     return out
 

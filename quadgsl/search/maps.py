@@ -111,8 +111,10 @@ class GridMaps:
     @property
     def loop_frames(self) -> tuple[int, int]:
         """``(first, count)``: the frames an episode loops over once past the field's end."""
-        first = int(np.clip(round((self.warmup_s - self.times[0]) / self.frame_dt), 0, len(self.times) - 1))
-        return first, len(self.times) - first
+        n = len(self.times)
+        first = int(np.clip(round((self.warmup_s - self.times[0]) / self.frame_dt), 0, max(0, n - 2)))
+        # period = duration − warm-up: the last frame is the same instant as the loop's first
+        return first, max(1, n - 1 - first)
 
     def mean_wind(self) -> np.ndarray:
         """Mean wind ``(2,)`` m/s over the looped frames and the free cells (the flow direction)."""
@@ -149,8 +151,8 @@ class GridMaps:
     ) -> "GridMaps":
         """Grid the field's ``scenario`` and sample its frames on the navigation grid.
 
-        ``warmup_s`` default: a third of the field duration (the plume has crossed the arena by
-        then in the shipped scenarios) capped at 60 s."""
+        ``warmup_s`` default: the field's ``steady_from_s`` (the plume engineer's looping rule), else
+        a third of the field duration capped at 60 s."""
         scen = field.scenario
         occ = occupancy_grid(tuple(scen.size), scen.boxes_array(), cell=cell, dilate_radius=dilate_radius)
         if hasattr(field, "grid_series"):
@@ -178,8 +180,10 @@ class GridMaps:
         occ = occ.copy()
         occ[sy, sx] = False  # the source cell itself is the goal, never blocked
         duration = float(times[-1] - times[0])
-        if warmup_s is None:
-            warmup_s = times[0] + min(60.0, duration / 3)
+        if warmup_s is None:  # the field's own stationary start when it has one
+            warmup_s = getattr(field, "steady_from_s", None)
+            if warmup_s is None:
+                warmup_s = times[0] + min(60.0, duration / 3)
         return cls(
             name=name or getattr(scen, "name", "field"),
             occupancy=occ,
