@@ -47,3 +47,48 @@ def test_newest_measurement_wins_and_extra_samples_do_not_count_as_visits():
     assert obs[0, 1, 1] == pytest.approx(0.1)  # one visit, cap 10
     far = b.build((0.25, 0.25))  # corner: the window reaches outside the map → obstacles
     assert far[1, 0, :].tolist() == [1, 1, 1] and far[1, 1, 1] == 0
+
+
+def test_deployment_policy_picks_the_same_headings_as_the_batched_dqn(tmp_path):
+    import torch
+
+    from quadgsl.search.dqn import policy_payload, save_torch
+    from quadgsl.search.env import EnvConfig
+    from quadgsl.search.network import DuelingQNet, NetConfig
+    from quadgsl.search.policies import make_batch_policy, make_policy
+
+    torch.manual_seed(0)
+    cfg = ObsConfig(window=19)
+    save_torch(policy_payload(DuelingQNet(NetConfig(window=19, channels=(4, 8, 8), hidden=16)), cfg, EnvConfig()),
+               tmp_path / "p.pt")
+    maps = GridMaps.from_field(synthetic_field("boxes"))
+    env = GridEnv([maps], 1, np.random.default_rng(1), obs_config=cfg, transforms=False, autoreset=False)
+    env.reset()
+    batch = make_batch_policy(f"dqn:{tmp_path / 'p.pt'}")
+    robot = make_policy(f"dqn:{tmp_path / 'p.pt'}")
+    robot.reset(maps.occupancy, maps.cell)
+    for _ in range(40):
+        iy, ix = env.pos[0]
+        pos = ((ix + 0.5) * maps.cell, (iy + 0.5) * maps.cell)
+        h = robot.act(pos, float(env.t_start[0] + env.t[0]), float(env.last_conc[0]), env.last_wind[0])
+        assert h == batch.act(env, env.observe())[0]
+        _, _, term, trunc, _ = env.step(np.array([h]))
+        assert not env.stack.occ[0][tuple(env.pos[0])]
+        if term[0] or trunc[0]:
+            break
+
+
+@pytest.mark.parametrize("name", ["gradient", "surge-cast", "surge-spiral", "infotaxis", "random"])
+def test_deployment_baselines_return_free_headings(name):
+    from quadgsl.search.maps import HEADING_STEPS
+    from quadgsl.search.policies import make_policy
+
+    maps = GridMaps.from_field(synthetic_field("boxes"))
+    p = make_policy(name)
+    p.reset(maps.occupancy, maps.cell, np.random.default_rng(0))
+    iy, ix = maps.free_starts()[5]
+    for k in range(30):
+        pos = ((ix + 0.5) * maps.cell, (iy + 0.5) * maps.cell)
+        h = p.act(pos, 2.5 * k, 1.0 if k % 3 else 0.0, (0.3, 0.0))
+        ix, iy = ix + HEADING_STEPS[h, 0], iy + HEADING_STEPS[h, 1]
+        assert 0 <= iy < maps.shape[0] and 0 <= ix < maps.shape[1] and not maps.occupancy[iy, ix]

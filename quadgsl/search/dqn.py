@@ -1,6 +1,7 @@
 """Dueling DQN training on the batched grid environment, readable top to bottom (CleanRL style).
 
-One iteration: ε-greedy actions for all ``num_envs`` environments from the online network, one
+One iteration: ε-greedy actions for all ``num_envs`` environments from the online network (among
+the free headings of the known map when ``mask_invalid``, as at evaluation), one
 batched environment step, the transitions into the replay buffer, and (every ``train_every``
 iterations once ``learning_starts`` steps are collected) one Adam update on a sampled batch with
 the Huber TD loss against the target network (double-Q targets when ``double_q``). The target
@@ -75,6 +76,9 @@ class DQNConfig:
     eval_trials: int = 50
     #: checkpoint every this many steps.
     checkpoint_every: int = 100_000
+    #: act only among free headings (the known map), as the evaluation and deployment do: no
+    #: training time is spent on collisions; bootstrap targets take the max over free headings.
+    mask_invalid: bool = True
     #: torch threads: 1 — on the shared 2-core machine a second thread spin-waits (measured 10x slower
     #: under load 10); at most 2 are used.
     threads: int = 1
@@ -90,7 +94,7 @@ class DQNConfig:
 
 class ReplayBuffer:
     """Per-environment rings of ``capacity`` slots: ``obs (C, B, 5, N, N)`` float16, ``action``,
-    ``reward``, ``done`` ``(C, B)``."""
+    ``reward``, ``done`` ``(C, B)``, ``valid`` ``(C, B, 8)`` (free headings at that observation)."""
 
     def __init__(self, capacity: int, num_envs: int, window: int):
         self.C, self.B = int(capacity), int(num_envs)
@@ -100,14 +104,17 @@ class ReplayBuffer:
         self.action = torch.zeros((self.C, self.B), dtype=torch.int64)
         self.reward = torch.zeros((self.C, self.B), dtype=torch.float32)
         self.done = torch.zeros((self.C, self.B), dtype=torch.bool)
+        self.valid = torch.ones((self.C, self.B, 8), dtype=torch.bool)
         self.pos = 0
         self.full = False
 
-    def add(self, obs: np.ndarray, action: np.ndarray, reward: np.ndarray, done: np.ndarray) -> None:
+    def add(self, obs: np.ndarray, action: np.ndarray, reward: np.ndarray, done: np.ndarray,
+            valid: np.ndarray | None = None) -> None:
         self.obs[self.pos] = torch.from_numpy(obs)
         self.action[self.pos] = torch.from_numpy(action)
         self.reward[self.pos] = torch.from_numpy(reward.astype(np.float32))
         self.done[self.pos] = torch.from_numpy(done)
+        self.valid[self.pos] = True if valid is None else torch.from_numpy(valid)
         self.pos = (self.pos + 1) % self.C
         self.full = self.full or self.pos == 0
 
@@ -115,7 +122,7 @@ class ReplayBuffer:
         return (self.C if self.full else self.pos) * self.B
 
     def sample(self, n: int, rng: np.random.Generator):
-        """``(obs, action, reward, done, next_obs)`` tensors of ``n`` transitions (float32 obs)."""
+        """``(obs, action, reward, done, next_obs, next_valid)`` tensors of ``n`` transitions."""
         newest = (self.pos - 1) % self.C
         count = self.C - 1 if self.full else self.pos - 1  # slots with a successor
         if count < 1:
@@ -127,16 +134,17 @@ class ReplayBuffer:
         s, e = torch.from_numpy(slot), torch.from_numpy(env)
         nxt = torch.from_numpy((slot + 1) % self.C)
         return (self.obs[s, e].float(), self.action[s, e], self.reward[s, e], self.done[s, e].float(),
-                self.obs[nxt, e].float())
+                self.obs[nxt, e].float(), self.valid[nxt, e])
 
     def state_dict(self) -> dict:
         return {"obs": self.obs, "action": self.action, "reward": self.reward, "done": self.done,
-                "pos": self.pos, "full": self.full}
+                "valid": self.valid, "pos": self.pos, "full": self.full}
 
     def load_state_dict(self, d: dict) -> None:
         if tuple(d["obs"].shape) != tuple(self.obs.shape):
             raise QuadgslError(f"checkpoint replay buffer {tuple(d['obs'].shape)} ≠ {tuple(self.obs.shape)}")
         self.obs, self.action, self.reward, self.done = d["obs"], d["action"], d["reward"], d["done"]
+        self.valid = d["valid"]
         self.pos, self.full = int(d["pos"]), bool(d["full"])
 
 
@@ -199,14 +207,17 @@ def _np_to_torch(d: dict) -> dict:
 
 def td_loss(q: DuelingQNet, target: DuelingQNet, batch, gamma: float, double_q: bool) -> torch.Tensor:
     """Huber TD loss of ``batch = (obs, action, reward, done, next_obs)``; the target is
-    ``r + γ (1 − done) Q_target(s', a*)`` with ``a*`` the online argmax (double-Q) or the target's."""
-    o, a, r, d, o2 = batch
+    ``r + γ (1 − done) Q_target(s', a*)`` with ``a*`` the online argmax (double-Q) or the target's,
+    both over the free headings ``next_valid`` of s' (all headings when none is free)."""
+    o, a, r, d, o2, v2 = batch
+    v2 = v2 | ~v2.any(dim=1, keepdim=True)
+    neg = torch.tensor(-1e9)
     with torch.no_grad():
         if double_q:
-            a2 = q(o2).argmax(dim=1, keepdim=True)
+            a2 = torch.where(v2, q(o2), neg).argmax(dim=1, keepdim=True)
             q2 = target(o2).gather(1, a2).squeeze(1)
         else:
-            q2 = target(o2).max(dim=1).values
+            q2 = torch.where(v2, target(o2), neg).max(dim=1).values
         y = r + gamma * (1.0 - d) * q2
     qa = q(o).gather(1, a[:, None]).squeeze(1)
     return F.smooth_l1_loss(qa, y)
@@ -337,13 +348,17 @@ def train(
     while it < stop_iters:
         # ---- act (ε-greedy on the online network)
         eps = epsilon(cfg, it * B)
+        valid = env.valid_actions() if cfg.mask_invalid else np.ones((B, 8), dtype=bool)
+        valid |= ~valid.any(axis=1, keepdims=True)
         with torch.no_grad():
-            greedy = q(torch.from_numpy(obs)).argmax(dim=1).numpy()
+            qv = q(torch.from_numpy(obs)).numpy()
+        greedy = np.where(valid, qv, -np.inf).argmax(axis=1)
         explore = rng.random(B) < eps
-        actions = np.where(explore, rng.integers(0, 8, size=B), greedy)
+        random_valid = (rng.random((B, 8)) + valid).argmax(axis=1)  # uniform among the free headings
+        actions = np.where(explore, random_valid, greedy)
         # ---- step, store
         next_obs, reward, term, trunc, info = env.step(actions)
-        buf.add(obs, actions, reward, term | trunc)
+        buf.add(obs, actions, reward, term | trunc, valid)
         obs = next_obs
         if "done_idx" in info:
             for j, ret, n in zip(info["done_idx"], info["episode_return"], info["episode_steps"]):
