@@ -26,8 +26,8 @@ def test_field_names_cover_every_parameter_with_ranges_and_defaults():
 
 def test_with_values_returns_a_validated_copy():
     cfg = ControllerConfig()
-    new = cfg.with_values({"gait.swing_height": 0.05, "loop.rate_hz": "200", "body.vertical_only": "true"})
-    assert new.gait.swing_height == 0.05 and new.loop.rate_hz == 200.0 and new.body.vertical_only
+    new = cfg.with_values({"gait.swing_height": 0.05, "loop.rate_hz": "200", "body.horizontal_fraction": "0.5"})
+    assert new.gait.swing_height == 0.05 and new.loop.rate_hz == 200.0 and new.body.horizontal_fraction == 0.5
     assert cfg.gait.swing_height != 0.05  # original unchanged (frozen)
     with pytest.raises(dataclasses.FrozenInstanceError):
         new.gait.period = 1.0  # type: ignore[misc]
@@ -101,3 +101,13 @@ def test_body_control_tilts_feet_against_measured_roll():
     right_on, right_off = on.feet[1][2], off.feet[1][2]
     assert left_on > left_off + 0.005  # left legs shortened
     assert right_on < right_off - 0.005  # right legs extended
+
+
+def test_knee_limits_of_the_config_clip_the_ik():
+    """A foot target needing a nearly straight knee is clipped at joint.knee_max and flagged."""
+    ctrl = Controller(ControllerConfig().with_values({"joint.knee_max": -0.5}), body_control=False)
+    kin = ctrl.kin
+    feet = [(h[0], h[1] + s * kin.d, -0.235) for h, s in zip(kin.hips, kin.side)]
+    assert not ctrl._ik_into(feet)
+    assert np.all(ctrl.q[2::3] == -0.5)
+    assert ctrl._ik_into(ctrl.ref)  # the standing reference is reachable

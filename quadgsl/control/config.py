@@ -95,7 +95,7 @@ class GaitConfig(_Section):
     period: float = param(
         0.30, 0.15, 1.0,
         "full gait cycle (s); 0.3 s = 0.15 s swing at duty 0.5 (CHAMP 0.25+0.25 s, Pupper swing "
-        "0.15 s): fast enough for a 0.2 m/s trot with short 3 cm half-strides")
+        "0.15 s): a 0.2 m/s trot then needs only 1.5 cm half-strides")
     duty: float = param(
         0.5, 0.5, 0.8,
         "stance fraction of the cycle; 0.5 = a pure trot (two feet always on the ground)")
@@ -186,10 +186,12 @@ class BodyPIDConfig(_Section):
         "multiplier of all three gains on the pitch axis: full pitch gains fought the trot's "
         "natural nose-up pitch at 0.2 m/s forward, halving the speed and rolling the robot over; "
         "0.3 keeps forward speed and still removes the slow pitch")
-    vertical_only: bool = param(
-        False, None, None,
-        "apply only the vertical part of the foot rotation (feet keep their horizontal place "
-        "relative to the trunk, so levelling does not shift the support polygon)")
+    horizontal_fraction: float = param(
+        0.3, 0.0, 1.0,
+        "fraction of the horizontal part of the foot rotation applied (1 = the full rotation "
+        "R p; 0 = vertical part only). The full rotation also slides all feet sideways by "
+        "~0.17 m x roll, which at 0.2 m/s forward fed a roll limit cycle that felled the robot "
+        "on 2 of 6 maps; 0.3 keeps the levelling (tilt RMS 0.4-0.5x) without it")
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@
 4. Joint layer (:mod:`quadgsl.control.kinematics`): closed-form IK → 12 joint angles clipped to the
    joint ranges. ``last_reachable`` tells whether every target was reachable.
 
-The hot path is pure-Python scalar math (no numpy temporaries): ~40 µs per call on this machine.
+The hot path is pure-Python scalar math (no numpy temporaries): ~35 µs per call on this machine.
 """
 
 from __future__ import annotations
@@ -88,8 +88,11 @@ class Controller:
         ]
         self._hips = [tuple(float(v) for v in h) for h in self.kin.hips]
         self._side = [float(s) for s in self.kin.side]
+        # joint ranges of the model, the knee further limited by config.joint (never straight)
         self._qmin = [float(v) for v in self.kin.q_min]
         self._qmax = [float(v) for v in self.kin.q_max]
+        self._qmin[2] = max(self._qmin[2], c.joint.knee_min)
+        self._qmax[2] = min(self._qmax[2], c.joint.knee_max)
         self.body = BodyPID(c.body, self.dt)
         lim = c.limits
         self._slew_steps = (lim.max_accel * self.dt, lim.max_accel * self.dt, lim.max_yaw_accel * self.dt)
@@ -100,7 +103,7 @@ class Controller:
             max_touchdown=st.max_half_stride + rb.max_offset, kv=rb.kv, max_offset=rb.max_offset,
             vel_alpha=self.dt / (rb.velocity_filter + self.dt), speed_ki=rb.speed_gain_ki,
             speed_lims=(rb.speed_correction_limit, rb.speed_correction_limit, rb.yaw_correction_limit),
-            vertical_only=c.body.vertical_only)
+            horizontal_fraction=c.body.horizontal_fraction)
         self.q = np.zeros(12)
         self.reset()
 
@@ -174,7 +177,7 @@ class Controller:
             R = tilt_matrix(ur, up)
         else:
             R = None
-        vert = K.vertical_only
+        hfrac = K.horizontal_fraction
         half_t = 0.5 * t_st
         g_fb = half_t + K.kv  # Raibert feedback gain on (v - v_des): (T_st/2)·v + kv·(v − v_des)
         clip_fb = K.max_offset
@@ -228,11 +231,10 @@ class Controller:
             off[0], off[1] = ox, oy
             fx, fy, fz = rx + ox, ry + oy, rz + oz
             if R is not None:
-                if vert:
-                    fz = R[6] * fx + R[7] * fy + R[8] * fz
-                else:
-                    fx, fy, fz = (R[0] * fx + R[1] * fy + R[2] * fz, R[3] * fx + R[4] * fy + R[5] * fz,
-                                  R[6] * fx + R[7] * fy + R[8] * fz)
+                rx_ = R[0] * fx + R[1] * fy + R[2] * fz
+                ry_ = R[3] * fx + R[4] * fy + R[5] * fz
+                fz = R[6] * fx + R[7] * fy + R[8] * fz
+                fx, fy = fx + hfrac * (rx_ - fx), fy + hfrac * (ry_ - fy)
             f3 = feet[i]
             f3[0], f3[1], f3[2] = fx, fy, fz
         self._ik_into(feet)
