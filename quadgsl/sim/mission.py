@@ -626,7 +626,9 @@ def run_mission(
             gas_clock.advance(t)
             if val is not None:
                 s_t.append(t), s_gas.append(val), s_xyz.append(pos), s_near.append(near)
-        if wind_clock.due(t):
+        # the anemometer has no dynamics: it is read (at its rate) only while its value can enter a
+        # cell's reading, which gives the same readings as reading it all the time, for less work
+        if near and wind_clock.due(t):
             R = data.site_xmat[anemo_id].reshape(3, 3)
             wv = wind_reading(anemometer, t_abs, data.site_xpos[anemo_id].copy(), R, sampled)
             wind_clock.advance(t)
