@@ -61,6 +61,7 @@ def test_summary_counts_success_falls_and_mean_overhead_of_successes():
     p = s["paired"]["p"]
     assert p["episodes"] == 2 and p["both_found"] == 1
     assert p["ratio"] == pytest.approx(1.5 / 1.2)
+    assert p["median_episode_ratio"] == pytest.approx(1.25) and p["within_20pct"] == 0.0
 
 
 def test_bad_start_stops_the_campaign_before_any_episode():

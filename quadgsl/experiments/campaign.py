@@ -277,7 +277,8 @@ def summarize(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """Per ``mode/policy``: ``episodes``, ``errors``, ``success_rate``, ``falls``, ``collisions``,
     ``mean_overhead`` (successful episodes), ``mean_steps``, ``sim_seconds``; plus ``paired``: per
     policy, over episodes (scenario, start, seed) that both modes found, the mean e2e and grid
-    overhead rates and their ratio."""
+    overhead rates, their ratio, the median per-episode ratio and the share of episodes whose
+    e2e overhead is within 20 % of the grid's."""
     groups: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
         groups.setdefault(f"{r['mode']}/{r['policy']}", []).append(r)
@@ -318,11 +319,22 @@ def summarize(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         pr = pairs.get(pol, [])
         me = sum(p[0] for p in pr) / len(pr) if pr else None
         mg = sum(p[1] for p in pr) / len(pr) if pr else None
+        ratios = sorted(p[0] / p[1] for p in pr if p[1] > 0)
         out["paired"][pol] = dict(
             episodes=n_pairs, both_found=n_both, mean_overhead_e2e=me, mean_overhead_grid=mg,
             ratio=(me / mg) if me is not None and mg else None,
+            median_episode_ratio=_median(ratios),
+            within_20pct=(sum(1 for r in ratios if abs(r - 1.0) <= 0.2) / len(ratios)) if ratios else None,
         )
     return out
+
+
+def _median(v: Sequence[float]) -> float | None:
+    if not v:
+        return None
+    v = sorted(v)
+    n = len(v)
+    return v[n // 2] if n % 2 else 0.5 * (v[n // 2 - 1] + v[n // 2])
 
 
 def format_summary(summary: dict[str, Any]) -> str:
@@ -340,7 +352,8 @@ def format_summary(summary: dict[str, Any]) -> str:
         for pol, p in summary["paired"].items():
             lines.append(
                 f"  {pol:26s} {p['both_found']}/{p['episodes']} both found; overhead e2e {f(p['mean_overhead_e2e'])}"
-                f" grid {f(p['mean_overhead_grid'])} ratio {f(p['ratio'], '.3f')}"
+                f" grid {f(p['mean_overhead_grid'])} ratio of means {f(p['ratio'], '.3f')}; per episode: median"
+                f" ratio {f(p['median_episode_ratio'], '.3f')}, within 20 % {f(p['within_20pct'], '.0%')}"
             )
     return "\n".join(lines)
 
