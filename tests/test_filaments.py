@@ -157,3 +157,15 @@ def test_release_rate_is_the_mean_rate(rate):
     m = FilamentModel(sc, uniform_wind(sc.size, (0.0, 0.0), 100.0), np.random.default_rng(0))
     m.run(40.0)
     assert abs(len(m.state.pos) / 40.0 - rate) < 4 * np.sqrt(rate / 40.0)
+
+
+def test_coarse_grid_keeps_the_mass_of_narrow_filaments():
+    """A filament narrower than a grid cell is neither missed nor double-counted wherever it sits."""
+    sc = scenario()
+    fp = sc.filaments
+    grid = GridSpec.make(sc.size, 0.25, (1.5,))
+    splat = GridSplatter(grid, obstacle_height_map(sc, 0.05), 0.05, fp.ppm_center, fp.sigma0)
+    want = fp.ppm_center * 2 * np.pi * fp.sigma0**2  # ∫∫ of the filament's horizontal profile
+    for x, y in [(3.0, 1.5), (3.125, 1.625), (3.07, 1.41)]:
+        c = splat(np.array([[x, y, 1.5]]), np.array([fp.sigma0]))
+        assert c.sum() * 0.25**2 == pytest.approx(want, rel=0.01)

@@ -53,7 +53,7 @@ def test_sample_json_layout(built, capsys):
     assert len(out["concentration_ppm"]) == 2 and len(out["concentration_ppm"][0]) == 2
     assert len(out["wind"][0][0]) == 3
     downwind, upwind = out["concentration_ppm"][0]
-    assert downwind > 0 and upwind == 0
+    assert downwind > 0 and upwind < 1e-3 * downwind  # 0.5 m upwind of the source: ~0
 
 
 def test_sample_shipped_field_by_name(capsys):

@@ -56,6 +56,16 @@ def test_walks_the_commanded_way_on_rough_ground(command, axis, sign):
     assert sign * m["achieved"][axis] > 0.7 * abs(command[axis])
 
 
+@pytest.mark.slow
+def test_forward_on_rough_ground_with_body_control_keeps_speed_and_stays_up():
+    """30 s at 0.2 m/s on the map (seed 1) where a full foot rotation (body.horizontal_fraction=1)
+    fed a roll limit cycle that felled the robot at 14.7 s."""
+    m = run_walk("rough", (0.2, 0.0, 0.0), seconds=30.0, seed=1).metrics
+    assert not m["fell"]
+    assert abs(m["speed_ratio"] - 1.0) < 0.15
+    assert m["roll_rms_deg"] < 4.0
+
+
 def test_same_seed_same_result_and_seeds_differ():
     a = run_walk("rough", (0.1, 0.0, 0.0), seconds=2.0, seed=3)
     b = run_walk("rough", (0.1, 0.0, 0.0), seconds=2.0, seed=3)

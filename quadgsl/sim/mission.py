@@ -595,7 +595,7 @@ def run_mission(
     res = MissionResult(scenario=setup.scenario.name, policy=setup.policy_spec,
                         start=(float(x0), float(y0)), seed=int(seed), source_xyz=source)
     res.start_name = setup.start_name
-    res.gas_unit = str(getattr(gas_sensor, "unit", "ppm"))
+    res.gas_unit = "ppm above background" if getattr(gas_sensor, "background_ppm", 0.0) else "ppm"
     log_t: list[float] = []
     log_xyz: list[np.ndarray] = []
     log_rpy: list[tuple[float, float, float]] = []

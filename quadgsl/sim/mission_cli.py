@@ -16,8 +16,9 @@ from typing import Any
 DEMO_SCENARIO = "lab"
 #: The shipped Dueling DQN checkpoint.
 DEMO_POLICY = "dqn"
-#: The lab start the demo searches from (the paper's Exp. 2: downwind, plume tracked early).
-DEMO_START = "exp2"
+#: The lab start the demo searches from: the paper's Exp. 1 (downwind corner, across the rough
+#: ground to the source) shows the walking robot on uneven ground and the plume tracking.
+DEMO_START = "exp1"
 
 
 def add_run_parser(sub: argparse._SubParsersAction) -> None:
@@ -120,6 +121,7 @@ def save_outputs(setup: Any, result: Any, out: Path, prefix: str = "") -> dict[s
         "trajectory": plots.plot_trajectory(
             out / f"{prefix}trajectory.png", conc_mean, setup.occupancy, maps.cell,
             result.log_xyz[:, :2], result.cells, src[:2], title=title,
+            rough_region=_rough_region(setup.scenario, setup.cfg),
         ),
         "distance": plots.plot_distance(
             out / f"{prefix}distance.png", result.log_t,
@@ -137,6 +139,14 @@ def save_outputs(setup: Any, result: Any, out: Path, prefix: str = "") -> dict[s
         json.dump(result.metrics(), fh, indent=2)
     files["metrics"] = metrics_path
     return {k: str(v) for k, v in files.items()}
+
+
+def _rough_region(scenario: Any, cfg: Any) -> tuple[float, float, float, float] | None:
+    """The rectangle of uneven ground to outline on the map (None when the map is flat)."""
+    tp = getattr(scenario, "terrain", None)
+    if tp is None or tp.kind != "rough":
+        return (0.0, 0.0, *map(float, scenario.size)) if cfg.rough_default and tp is None else None
+    return tuple(map(float, tp.region)) if tp.region is not None else (0.0, 0.0, *map(float, scenario.size))
 
 
 def cmd_run(args: argparse.Namespace) -> int:

@@ -57,10 +57,12 @@ def plot_trajectory(
     source_xy: np.ndarray,
     title: str = "",
     style: PlotStyle = PlotStyle(),
+    rough_region: tuple[float, float, float, float] | None = None,
 ) -> Path:
     """Top-down view: concentration map ``(ny, nx)`` ppm (log colour scale), dilated occupancy
     ``(ny, nx)`` bool in grey, the walked trunk path ``trunk_xy (N, 2)`` m, the visited decision
-    cells ``cells (K, 2)`` as ``(iy, ix)``, the start (first cell) and the source ``(2,)`` m."""
+    cells ``cells (K, 2)`` as ``(iy, ix)``, the start (first cell) and the source ``(2,)`` m; ``rough_region = (x0, y0, x1, y1)`` m outlines
+    the uneven ground."""
     ny, nx = occupancy.shape
     plt, fig, ax = _figure(style, aspect=ny / max(nx, 1) * 0.85)
     from matplotlib.colors import LogNorm
@@ -79,6 +81,12 @@ def plot_trajectory(
     occ_rgba = np.zeros((ny, nx, 4))
     occ_rgba[occupancy] = style.obstacle_rgba
     ax.imshow(occ_rgba, origin="lower", extent=extent, interpolation="nearest")
+    if rough_region is not None:
+        from matplotlib.patches import Rectangle
+
+        x0, y0, x1, y1 = rough_region
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ls="--", lw=1.2,
+                               ec="orange", label="rough ground"))
     cells = np.asarray(cells, dtype=float).reshape(-1, 2)
     if len(cells):
         cx, cy = (cells[:, 1] + 0.5) * cell, (cells[:, 0] + 0.5) * cell
