@@ -178,9 +178,10 @@ class BodyPIDConfig(_Section):
         "time constant of the low-pass on the measured roll/pitch (s); 0 = off: any lag (0.1 s "
         "tried) made the loop ring")
     roll_scale: float = param(
-        1.0, 0.0, 2.0,
-        "multiplier of all three gains on the roll axis (the narrow stance makes roll the faster, "
-        "less damped axis)")
+        1.3, 0.0, 2.0,
+        "multiplier of all three gains on the roll axis: with the partial horizontal rotation "
+        "(horizontal_fraction) roll needs a little more gain; 1.3 brought the worst lateral/turning "
+        "roll RMS ratio from 0.60 to 0.53 (1.6 made pitch worse)")
     pitch_scale: float = param(
         0.3, 0.0, 2.0,
         "multiplier of all three gains on the pitch axis: full pitch gains fought the trot's "
