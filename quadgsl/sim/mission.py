@@ -32,6 +32,7 @@ One mission = one episode of the grid environment played by the MuJoCo robot:
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -674,7 +675,7 @@ def run_mission(
         from tqdm import tqdm
 
         bar = tqdm(total=cfg.max_steps, desc=f"{setup.scenario.name}/{setup.start_name}", unit="cell",
-                   file=__import__("sys").stderr, dynamic_ncols=True, leave=False)
+                   file=sys.stderr, dynamic_ncols=True, leave=False)
     try:
         while True:
             if fell:

@@ -47,6 +47,16 @@ def _save(plt, fig, path: str | Path) -> Path:
     return path
 
 
+def _finish(plt, fig, ax, path: str | Path, ylabel: str, title: str) -> Path:
+    """Common end of the time-series plots: axis labels, grid, title, save."""
+    ax.set_xlabel("time since launch (s)")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    if title:
+        ax.set_title(title, fontsize=10)
+    return _save(plt, fig, path)
+
+
 def plot_trajectory(
     path: str | Path,
     conc_map: np.ndarray,
@@ -122,13 +132,8 @@ def plot_distance(
     if success_radius is not None:
         ax.axhline(success_radius, ls="--", color="grey", lw=1, label="success (adjacent cell)")
         ax.legend(loc="upper right", fontsize=8)
-    ax.set_xlabel("time since launch (s)")
-    ax.set_ylabel("distance to source (m)")
     ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    if title:
-        ax.set_title(title, fontsize=10)
-    return _save(plt, fig, path)
+    return _finish(plt, fig, ax, path, "distance to source (m)", title)
 
 
 def plot_concentration(
@@ -147,10 +152,5 @@ def plot_concentration(
     ax.plot(times, readings, "-", color="tab:green", lw=0.8, alpha=0.8, label="sensor samples")
     if decision_times is not None and decision_readings is not None and len(decision_times):
         ax.plot(decision_times, decision_readings, "o", ms=3, color="k", label="recorded per cell")
-    ax.set_xlabel("time since launch (s)")
-    ax.set_ylabel(f"measured concentration ({unit})")
-    ax.grid(alpha=0.3)
     ax.legend(loc="upper left", fontsize=8)
-    if title:
-        ax.set_title(title, fontsize=10)
-    return _save(plt, fig, path)
+    return _finish(plt, fig, ax, path, f"measured concentration ({unit})", title)
