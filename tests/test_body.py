@@ -29,7 +29,7 @@ def test_rotated_feet_level_a_tilted_trunk():
 
 def test_pid_integral_cancels_a_constant_tilt_plant():
     """A plant whose tilt is slope − correction settles level with zero steady-state error."""
-    pid = BodyPID(BodyPIDConfig(kp=0.5, ki=3.0, kd=0.0, pitch_scale=1.0), DT)
+    pid = BodyPID(BodyPIDConfig(kp=0.5, ki=3.0, kd=0.0, roll_scale=1.0, pitch_scale=1.0), DT)
     slope_r, slope_p = 0.08, -0.05
     ur = up = 0.0
     for _ in range(1000):
@@ -39,7 +39,7 @@ def test_pid_integral_cancels_a_constant_tilt_plant():
 
 
 def test_output_limit_and_anti_windup():
-    cfg = BodyPIDConfig(kp=1.0, ki=10.0, kd=0.0, integral_limit=0.3, output_limit=0.2, filter_tau=0.0,
+    cfg = BodyPIDConfig(kp=1.0, ki=10.0, kd=0.0, integral_limit=0.3, output_limit=0.2, filter_tau=0.0, roll_scale=1.0,
                         pitch_scale=1.0)
     pid = BodyPID(cfg, DT)
     for _ in range(500):  # a huge persistent error saturates the output
@@ -54,9 +54,15 @@ def test_output_limit_and_anti_windup():
 
 
 def test_derivative_uses_the_gyro_rate():
-    cfg = BodyPIDConfig(kp=0.0, ki=0.0, kd=0.1, filter_tau=0.0, pitch_scale=1.0)
+    cfg = BodyPIDConfig(kp=0.0, ki=0.0, kd=0.1, filter_tau=0.0, roll_scale=1.0, pitch_scale=1.0)
     pid = BodyPID(cfg, DT)
     ur, up = pid.update(0.0, 0.0, 1.0, -2.0)
     assert (ur, up) == pytest.approx((0.1, -0.2))
     pid.reset()
     assert pid.update(0.0, 0.0, 0.0, 0.0) == (0.0, 0.0)
+
+
+def test_axis_scales_multiply_the_gains():
+    cfg = BodyPIDConfig(kp=0.5, ki=0.0, kd=0.0, filter_tau=0.0, roll_scale=2.0, pitch_scale=0.3)
+    ur, up = BodyPID(cfg, DT).update(0.1, 0.1, 0.0, 0.0)
+    assert (ur, up) == pytest.approx((0.1, 0.015))
