@@ -13,7 +13,7 @@ from quadgsl import QuadgslError
 
 #: FieldParams defaults repeated for --help without importing numpy at registration
 #: (test_plume_cli checks they agree with quadgsl.plume.field.FieldParams).
-FIELD_DEFAULTS = {"conc_cell": 0.25, "conc_dt": 1.0, "wind_cell": 0.2, "wind_store_cell": 0.5}
+FIELD_DEFAULTS = {"conc_cell": 0.25, "conc_dt": 1.0, "wind_cell": 0.1, "wind_store_cell": 0.5}
 
 
 def _xyz(text: str) -> tuple[float, float, float]:

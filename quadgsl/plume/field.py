@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from scipy import ndimage
 
 from quadgsl import FIELDS, QuadgslError, __version__
 from quadgsl.io import atomic_path
@@ -61,7 +62,7 @@ class FieldParams:
     conc_cell: float = 0.25  # m: half a navigation cell, so 0.5 m maps are 2x2 block averages
     conc_dt: float = 1.0  # s: the grid environment moves every ~2.5 s; sensors interpolate between
     z_levels: tuple[float, ...] = (0.1, 0.3, 0.6)  # m: ground, the sensor/source height, above
-    wind_cell: float = 0.2  # m: flow-solver cell (75 x 75 for a 15 m arena)
+    wind_cell: float = 0.1  # m: flow-solver cell (150 x 150 for a 15 m arena; the issue asks <= 0.1 m)
     wind_dt: float = 0.5  # s: flow-solver output interval seen by the filaments
     wind_store_cell: float = 0.5  # m: stored wind = the navigation grid (wind barely varies within)
     wind_store_dt: float = 1.0  # s: stored wind interval
@@ -330,7 +331,8 @@ class Field:
             "wind_model": self.meta.get("wind_model"),
             "conc_grid": {"cell": self.conc_cell, "z_levels": self.zs.tolist(), "dt": float(np.diff(self.times[:2])[0]) if len(self.times) > 1 else 0.0,
                           "frames": len(self.times), "shape": list(self._conc.shape[1:])},  # fmt: skip
-            "wind_grid": {"cell": self.wind_cell, "frames": len(self.wind_times), "shape": list(self._u.shape[1:])},
+            "wind_grid": {"cell": self.wind_cell, "frames": len(self.wind_times), "shape": list(self._u.shape[1:]),
+                          "solver_cell": self.meta.get("grids", {}).get("wind_solver_cell")},  # fmt: skip
             "max_ppm": float(self._conc.max(initial=0.0)),
             "snapshots": len(self.fil_times),
         }
@@ -399,8 +401,6 @@ def _resample_wind(wind: WindLike, size: tuple[float, float], cell: float, times
     v = np.empty_like(u)
     ratio = cell / float(wind.cell)
     k = int(round(ratio)) if ratio > 1.5 else 1
-    from scipy import ndimage
-
     for i, t in enumerate(times):
         i0, i1, w = time_bracket(np.asarray(wind.times), float(t))
         fu = (1 - w) * wind.u[i0] + w * wind.u[i1]
@@ -507,7 +507,7 @@ def build_field(scenario: Scenario | str | Path, out_path: str | Path | None = N
         "build": {"wind_cell": params.wind_cell, "wind_dt": params.wind_dt, "conc_cell": params.conc_cell,
                   "conc_dt": params.conc_dt, "wind_store_cell": params.wind_store_cell},  # fmt: skip
         "units": {"conc": "ppm", "wind": "m/s", "length": "m", "time": "s", "fil": "[x, y, z, sigma] m"},
-        "grids": {"conc_cell": params.conc_cell, "wind_cell": params.wind_store_cell, "z_levels": list(params.z_levels),
+        "grids": {"conc_cell": params.conc_cell, "wind_cell": params.wind_store_cell, "wind_solver_cell": params.wind_cell, "z_levels": list(params.z_levels),
                   "conc_dt": params.conc_dt, "wind_dt": params.wind_store_dt, "snapshot_dt": params.snapshot_dt},  # fmt: skip
         "filaments": {"ppm_center": fp.ppm_center, "sigma0": fp.sigma0, "gamma": fp.gamma, "noise": fp.noise,
                       "variable_rate": fp.variable_rate, "dt": fp.dt, "release_rate": sc.source.release_rate},  # fmt: skip

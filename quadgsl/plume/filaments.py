@@ -25,11 +25,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Callable, Protocol, Sequence
 
 import numpy as np
-from scipy import ndimage
+from scipy import ndimage, special
 
 from quadgsl import QuadgslError
 from quadgsl.scenario import Opening, Scenario
@@ -374,8 +373,9 @@ def concentration_at(points: np.ndarray, pos: np.ndarray, sigma: np.ndarray, ppm
         return out
     amp = peak_ppm(sigma, ppm_center, sigma0)
     inv2s2 = 1.0 / (2.0 * sigma**2)
-    for i in range(0, len(points), max(1, chunk // max(1, len(pos) // 256 + 1))):
-        p = points[i : i + chunk]
+    step = max(1, chunk * 256 // max(256, len(pos)))  # ~chunk*256 (point, filament) pairs per block
+    for i in range(0, len(points), step):
+        p = points[i : i + step]
         d = p[:, None, :] - pos[None, :, :]
         r2 = np.einsum("nmk,nmk->nm", d, d)
         c = amp[None, :] * np.exp(-r2 * inv2s2[None, :])
@@ -412,8 +412,20 @@ class GridSpec:
         return len(self.zs), len(self.ys), len(self.xs)
 
 
+def cell_average_profile(d: np.ndarray, sigma: np.ndarray, h: float) -> np.ndarray:
+    """Mean of ``exp(−x²/2σ²)`` over a cell of width ``h`` centred at offset ``d`` (m): the
+    horizontal filament profile a grid cell holds (→ the point value when σ ≫ h; conserves the
+    filament's mass when σ < h, where point sampling would alias)."""
+    r = math.sqrt(2.0) * sigma
+    return (math.sqrt(math.pi / 2.0) * sigma / h) * (special.erf((d + h / 2) / r) - special.erf((d - h / 2) / r))
+
+
 class GridSplatter:
     """Concentration of a filament population on a :class:`GridSpec`, ``(nz, ny, nx)`` ppm.
+
+    Horizontally each grid value is the average over its cell (``cell_average=True``, the default:
+    filaments narrower than a cell are neither missed nor over-counted), vertically the value at
+    the level's height.
 
     Filaments far from every obstacle (more than ``cutoff·σ`` from the nearest obstacle cell) are
     summed with a separable Gaussian (one matrix product); the others are summed explicitly over
@@ -421,8 +433,9 @@ class GridSplatter:
     """
 
     def __init__(self, grid: GridSpec, hmap: np.ndarray, res: float, ppm_center: float, sigma0: float,
-                 cutoff: float = 5.0, los_step: float = 0.05):  # fmt: skip
+                 cutoff: float = 5.0, los_step: float = 0.05, cell_average: bool = True):  # fmt: skip
         self.grid, self.hmap, self.res = grid, hmap, res
+        self.cell_average = cell_average
         self.ppm_center, self.sigma0, self.cutoff, self.los_step = ppm_center, sigma0, cutoff, los_step
         self.has_obstacles = bool(hmap.any())
         # distance (m) from each fine cell to the nearest obstacle cell
@@ -454,8 +467,8 @@ class GridSplatter:
         if far.any():
             p, s, a = pos[far], sigma[far], amp[far]
             inv = 1.0 / (2.0 * s**2)
-            gx = np.exp(-((g.xs[None, :] - p[:, :1]) ** 2) * inv[:, None])  # (F, nx)
-            gy = np.exp(-((g.ys[None, :] - p[:, 1:2]) ** 2) * inv[:, None])  # (F, ny)
+            gx = self._profile(g.xs[None, :] - p[:, :1], s[:, None], inv[:, None])  # (F, nx)
+            gy = self._profile(g.ys[None, :] - p[:, 1:2], s[:, None], inv[:, None])  # (F, ny)
             gz = np.exp(-((g.zs[None, :] - p[:, 2:3]) ** 2) * inv[:, None]) * a[:, None]  # (F, nz)
             zy = (gz[:, :, None] * gy[:, None, :]).reshape(len(p), nz * ny)
             out += (zy.T @ gx).reshape(nz, ny, nx)
@@ -463,6 +476,11 @@ class GridSplatter:
             self._explicit(out, pos[near], sigma[near], amp[near])
         out[self.solid] = 0.0
         return out.astype(np.float32)
+
+    def _profile(self, d: np.ndarray, s: np.ndarray, inv2s2: np.ndarray) -> np.ndarray:
+        if self.cell_average:
+            return cell_average_profile(d, s, self.grid.cell)
+        return np.exp(-(d**2) * inv2s2)
 
     def _explicit(self, out: np.ndarray, pos: np.ndarray, sigma: np.ndarray, amp: np.ndarray) -> None:
         """Add the filaments near obstacles window by window, each (filament, grid point) pair only
@@ -506,7 +524,9 @@ class GridSplatter:
             zf = p[fi, 2]
             flat = iyc[fi, wy] * nx + ixc[fi, wx]
             inv2s2 = 1.0 / (2.0 * s[fi] ** 2)
-            base = a[fi] * np.exp(-d2xy[fi, wy, wx] * inv2s2)
+            px_ = self._profile(dx, s[:, None], 1.0 / (2.0 * s[:, None] ** 2))  # (F, W)
+            py_ = self._profile(dy, s[:, None], 1.0 / (2.0 * s[:, None] ** 2))
+            base = a[fi] * py_[fi, wy] * px_[fi, wx]
             for iz, z in enumerate(g.zs):
                 ok = np.ones(len(fi), dtype=bool)
                 if blocking.any():
