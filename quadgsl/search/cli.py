@@ -24,6 +24,8 @@ def register(sub) -> None:
     p.add_argument("--out", required=True, help="run directory, e.g. runs/NAME")
     p.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint.pt")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--stop-after", type=int, default=None, metavar="N",
+                   help="stop with a checkpoint after N steps (the schedule still spans --steps); --resume continues")
     p.add_argument("--envs", type=int, default=None, help="parallel environments (default 32)")
     p.add_argument("--eval-every", type=int, default=None, help="steps between held-out evaluations")
     p.add_argument("--eval-trials", type=int, default=None, help="trials per held-out scenario per evaluation")
@@ -83,7 +85,7 @@ def cmd_train(args) -> int:
         cfg = replace(cfg, double_q=False)
     train_maps = _load_all(args.scenarios, args.dilate)
     eval_maps = _load_all(args.eval_scenarios, args.dilate)
-    res = train(train_maps, eval_maps, args.out, cfg, resume=args.resume)
+    res = train(train_maps, eval_maps, args.out, cfg, resume=args.resume, stop_after=args.stop_after)
     summary = {"out": args.out, "steps": res.steps, "seconds": round(res.seconds, 1), "policy": res.policy_path,
                "curve": res.curve_path, "final_eval": res.final_eval}
     if args.json:

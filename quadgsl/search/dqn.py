@@ -252,7 +252,9 @@ def train(
     stop_after: int | None = None,
 ) -> TrainResult:
     """Train a Dueling DQN on ``train_maps`` (list of GridMaps) and write ``out``/:
-    ``checkpoint.pt``, ``policy.pt``, ``train.csv``, ``eval.csv``, ``curve.png``, ``config.json``.
+    ``checkpoint.pt``, ``policy.pt`` (latest weights), ``policy_STEPS.pt`` (weights at each held-out
+    evaluation), ``policy_best.pt`` (best held-out success so far), ``train.csv``, ``eval.csv``,
+    ``curve.png``, ``config.json``.
 
     ``stop_after``: stop (with a checkpoint) after this many steps — used to test resumption."""
     from tqdm import tqdm
@@ -337,6 +339,11 @@ def train(
         row = {"step": it * B, "success_rate": res["success_rate"], "mean_steps": res["mean_steps"],
                "overhead_rate_median": res["overhead_rate_median"], "seconds": round(t_used + time.time() - t0, 1)}
         eval_rows.append(row)
+        # keep this evaluation's weights (small) and the best so far by held-out success
+        meta = {"steps": it * B, "train_maps": [m.name for m in train_maps], "eval": row}
+        save_torch(policy_payload(q, obs_cfg, env_cfg, meta), out / f"policy_{it * B:08d}.pt")
+        if row["success_rate"] >= max(r["success_rate"] for r in eval_rows):
+            save_torch(policy_payload(q, obs_cfg, env_cfg, meta), out / "policy_best.pt")
         return row
 
     t0 = time.time()

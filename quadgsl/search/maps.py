@@ -256,6 +256,10 @@ def load_maps(spec: str, cell: float = DEFAULT_CELL, dilate_radius: float = 0.0)
                 return GridMaps.load(cached)
             except Exception:  # a corrupt cache entry: rebuild
                 pass
+    scenario_file = _scenario_file(spec)
+    if field_path is None and scenario_file is not None:
+        # a scenario without a shipped field: build it with the plume engineer's builder, cache it
+        return _built_maps(scenario_file, cell, dilate_radius)
     try:
         field = load_field(spec)
     except QuadgslError:
@@ -282,3 +286,40 @@ def _field_file(spec: str) -> Path | None:
         if cand.exists():
             return cand
     return None
+
+
+def _scenario_file(spec: str) -> Path | None:
+    from quadgsl import SCENARIOS
+
+    p = Path(spec)
+    if p.suffix == ".toml":
+        if not p.exists():
+            raise QuadgslError(f"scenario file {p} does not exist")
+        return p
+    cand = SCENARIOS / f"{spec}.toml"
+    return cand if cand.exists() else None
+
+
+def _built_maps(scenario_file: Path, cell: float, dilate_radius: float) -> GridMaps:
+    """Grid maps of a scenario file whose field is built (once) into the cache."""
+    from quadgsl.plume.field import build_field, load_field
+
+    text = scenario_file.read_bytes()
+    key = hashlib.sha1(text + f"|{cell}|{dilate_radius}".encode()).hexdigest()[:16]
+    grid_cache = cache_dir() / f"{scenario_file.stem}-scn-{key}.npz"
+    if grid_cache.exists():
+        try:
+            return GridMaps.load(grid_cache)
+        except Exception:
+            pass
+    field_cache = cache_dir().parent / "fields" / f"{scenario_file.stem}-{hashlib.sha1(text).hexdigest()[:16]}.npz"
+    if field_cache.exists():
+        field = load_field(field_cache)
+    else:
+        field = build_field(scenario_file, out_path=field_cache)
+    maps = GridMaps.from_field(field, cell, dilate_radius)
+    try:
+        maps.save(grid_cache)
+    except OSError:
+        pass
+    return maps
