@@ -5,6 +5,10 @@ Target (issue 3): <= 120 s on one core. The scenario is a shipped training map (
 its duration raised to 300 s); the build is the same call as ``quadgsl fields build`` with the
 default FieldParams. Prints a table and one JSON object (last line).
 
+Wall-clock and CPU (process) seconds are both reported: on a shared machine the CPU time is the
+one-core cost. Run single-threaded for an honest one-core figure:
+``OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_plume_build.py``.
+
 Usage: ``python benchmarks/bench_plume_build.py [--scenario train_00] [--duration 300] [--seed 0]``
 """
 
@@ -31,19 +35,22 @@ def main() -> None:
 
     sc = dataclasses.replace(load_scenario(args.scenario), duration_s=args.duration)
     p = FieldParams()
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     wind = solve_for_scenario(sc, resolution=p.wind_cell, output_dt=p.wind_dt, seed=args.seed, progress=False)
-    t_wind = time.perf_counter() - t0
+    t_wind, c_wind = time.perf_counter() - t0, time.process_time() - c0
     with tempfile.TemporaryDirectory() as d:
         out = os.path.join(d, "f.npz")
-        t1 = time.perf_counter()
+        c1, t1 = time.process_time(), time.perf_counter()
         f = build_field(sc, out, seed=args.seed, wind=wind, params=p, progress=False, wind_model="bench")
-        t_fil = time.perf_counter() - t1
+        t_fil, c_fil = time.perf_counter() - t1, time.process_time() - c1
         size = os.path.getsize(out)
     total = t_wind + t_fil
     res = {
         "scenario": sc.name, "obstacles": len(sc.obstacles), "size_m": list(sc.size), "duration_s": sc.duration_s,
+        "wind_cell_m": p.wind_cell,
         "wind_s": round(t_wind, 2), "filaments_and_grids_s": round(t_fil, 2), "total_s": round(total, 2),
+        "wind_cpu_s": round(c_wind, 2), "filaments_and_grids_cpu_s": round(c_fil, 2),
+        "total_cpu_s": round(c_wind + c_fil, 2),
         "target_s": 120.0, "meets_target": total <= 120.0, "file_bytes": size,
         "live_filaments_at_end": int(len(f.filaments(sc.duration_s))), "cpu_count": os.cpu_count(),
         "load_avg_1min": round(os.getloadavg()[0], 2),
