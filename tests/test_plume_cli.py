@@ -88,3 +88,10 @@ def test_help_defaults_match_field_params():
 
     for k, v in FIELD_DEFAULTS.items():
         assert getattr(FieldParams(), k) == v
+
+
+def test_unwritable_output_is_a_user_error(built, tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["fields", "show", str(built), "--png", str(blocker / "sub" / "p.png")]) == 2
+    assert "cannot write" in capsys.readouterr().err

@@ -116,7 +116,10 @@ def _build(args: argparse.Namespace) -> int:
         wind = inlet_outlet_uniform_wind(sc)
         model = "uniform (inlet speed, inlet to outlet)"
     t0 = time.perf_counter()
-    f = build_field(sc, args.out, seed=args.seed, wind=wind, params=params, wind_model=model, progress=True)
+    try:
+        f = build_field(sc, args.out, seed=args.seed, wind=wind, params=params, wind_model=model, progress=True)
+    except OSError as exc:
+        raise QuadgslError(f"--out {args.out}: cannot write: {exc.strerror or exc}") from None
     dt = time.perf_counter() - t0
     summary = {"out": str(args.out), "scenario": sc.name, "seed": f.seed, "seconds": round(dt, 2),
                "bytes": args.out.stat().st_size, "wind_model": f.meta["wind_model"]}  # fmt: skip
@@ -178,7 +181,10 @@ def _show(args: argparse.Namespace) -> int:
     t = f.duration_s if args.time is None else args.time
     if args.png.suffix.lower() != ".png":
         raise QuadgslError(f"--png {args.png}: expected a .png file name")
-    plot_field(f, t, args.png, z=args.z, mean=args.mean)
+    try:
+        plot_field(f, t, args.png, z=args.z, mean=args.mean)
+    except OSError as exc:
+        raise QuadgslError(f"--png {args.png}: cannot write: {exc.strerror or exc}") from None
     print(f"wrote {args.png}")
     return 0
 

@@ -32,7 +32,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy import ndimage
 
 from quadgsl import FIELDS, QuadgslError, __version__
 from quadgsl.io import atomic_path
@@ -45,6 +44,7 @@ from quadgsl.plume.filaments import (
     bilinear_weights,
     time_bracket,
 )
+from quadgsl.plume.wind import WindSeries
 from quadgsl.scenario import Scenario, load_scenario, parse_scenario, resolve_named_file
 from quadgsl.terrain.occupancy import grid_shape
 
@@ -392,28 +392,6 @@ def load_field(name_or_path: str | Path) -> Field:
 # building
 
 
-def _resample_wind(wind: WindLike, size: tuple[float, float], cell: float, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Wind ``(u, v)`` each ``(T, my, mx)`` float32 at the cell centres of ``cell`` m at ``times``.
-    Coarser cells average the solver's values (box filter), then sample bilinearly."""
-    my, mx = grid_shape(size, cell)
-    gx, gy = np.meshgrid((np.arange(mx) + 0.5) * cell, (np.arange(my) + 0.5) * cell)
-    u = np.empty((len(times), my, mx), dtype=np.float32)
-    v = np.empty_like(u)
-    ratio = cell / float(wind.cell)
-    k = int(round(ratio)) if ratio > 1.5 else 1
-    for i, t in enumerate(times):
-        i0, i1, w = time_bracket(np.asarray(wind.times), float(t))
-        fu = (1 - w) * wind.u[i0] + w * wind.u[i1]
-        fv = (1 - w) * wind.v[i0] + w * wind.v[i1]
-        if k > 1:
-            fu = ndimage.uniform_filter(fu, k, mode="nearest")
-            fv = ndimage.uniform_filter(fv, k, mode="nearest")
-        idx = bilinear_weights(gx.ravel(), gy.ravel(), float(wind.cell), fu.shape[1], fu.shape[0])
-        for arr, f in ((u, fu.ravel()), (v, fv.ravel())):
-            arr[i] = (f[idx[0]] * idx[4] + f[idx[1]] * idx[5] + f[idx[2]] * idx[6] + f[idx[3]] * idx[7]).reshape(my, mx)
-    return u, v
-
-
 def default_wind(scenario: Scenario, params: FieldParams, seed: int, progress: bool) -> tuple[WindLike, str]:
     """The flow solver's wind for ``scenario`` (quadgsl.plume.wind); ``(wind, model name)``."""
     from quadgsl.plume.wind import solve_for_scenario
@@ -476,8 +454,10 @@ def build_field(scenario: Scenario | str | Path, out_path: str | Path | None = N
     model.run(dur, events, callback, progress=(lambda d: bar.update(1)) if bar is not None else None)
     if bar is not None:
         bar.close()
-    wind_times = np.arange(0.0, dur + 1e-9, params.wind_store_dt)
-    wu, wv = _resample_wind(wind, sc.size, params.wind_store_cell, wind_times)
+    # stored copy: frames every wind_store_dt, fluid-cell block average onto wind_store_cell
+    series = wind if isinstance(wind, WindSeries) else WindSeries(wind.times, wind.u, wind.v, wind.cell)
+    stored = series.resample(cell=params.wind_store_cell, dt=params.wind_store_dt)
+    wind_times, wu, wv = stored.times, stored.u, stored.v
     if params.wind_quantum > 0:
         wu = np.round(wu / params.wind_quantum) * params.wind_quantum
         wv = np.round(wv / params.wind_quantum) * params.wind_quantum

@@ -31,6 +31,7 @@ import numpy as np
 from scipy import ndimage, special
 
 from quadgsl import QuadgslError
+from quadgsl.plume.wind import WindSeries
 from quadgsl.scenario import Opening, Scenario
 from quadgsl.terrain.occupancy import grid_shape, rasterize_boxes
 
@@ -81,48 +82,18 @@ def time_bracket(times: np.ndarray, t: float) -> tuple[int, int, float]:
     return i0, i1, float(w)
 
 
-@dataclass(frozen=True)
-class GridWind:
-    """A wind series on a cell-centred grid: ``u, v (T, ny, nx)`` m/s at ``times (T,)``.
-
-    The stand-in used in tests (uniform or analytic winds) and when no solver is available; same
-    interface as ``quadgsl.plume.wind.WindSeries`` for what the filament model reads.
-    """
-
-    times: np.ndarray
-    u: np.ndarray
-    v: np.ndarray
-    cell: float
-
-    def sample_xy(self, x: np.ndarray, y: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Wind ``(u (N,), v (N,))`` m/s at points ``x, y (N,)`` and time ``t`` (bilinear, linear in t)."""
-        _, ny, nx = self.u.shape
-        i0, i1, w = time_bracket(self.times, t)
-        idx = bilinear_weights(x, y, self.cell, nx, ny)
-        out = []
-        for arr in (self.u, self.v):
-            f = arr[i0].ravel() if w == 0 else ((1 - w) * arr[i0] + w * arr[i1]).ravel()
-            out.append(f[idx[0]] * idx[4] + f[idx[1]] * idx[5] + f[idx[2]] * idx[6] + f[idx[3]] * idx[7])
-        return out[0], out[1]
-
-    def sample(self, points: np.ndarray, t: float) -> np.ndarray:
-        """Wind ``(N, 3)`` m/s at ``points (N, ≥2)`` (w = 0: the flow is 2-D)."""
-        p = np.asarray(points, dtype=float).reshape(-1, np.shape(points)[-1])
-        u, v = self.sample_xy(p[:, 0], p[:, 1], t)
-        return np.stack([u, v, np.zeros_like(u)], axis=1)
-
-
 def uniform_wind(size: tuple[float, float], velocity: tuple[float, float], duration_s: float,
-                 cell: float = 0.5, dt: float | None = None) -> GridWind:  # fmt: skip
-    """A constant, uniform wind ``velocity = (u, v)`` m/s over the arena (two frames: 0 and duration)."""
+                 cell: float = 0.5) -> WindSeries:  # fmt: skip
+    """A constant, uniform wind ``velocity = (u, v)`` m/s over the arena (two frames: 0 and
+    duration): the stand-in for tests and quick looks (``quadgsl fields build --uniform-wind``)."""
     ny, nx = grid_shape(size, cell)
     times = np.array([0.0, float(duration_s)])
     u = np.full((2, ny, nx), velocity[0], dtype=np.float32)
     v = np.full((2, ny, nx), velocity[1], dtype=np.float32)
-    return GridWind(times, u, v, cell)
+    return WindSeries(times, u, v, cell)
 
 
-def inlet_outlet_uniform_wind(scenario: Scenario, cell: float = 0.5) -> GridWind:
+def inlet_outlet_uniform_wind(scenario: Scenario, cell: float = 0.5) -> WindSeries:
     """A uniform stand-in wind along the inlet's inward normal, at the inlet speed scaled by the
     inlet's share of its wall (volume flux spread over the room's cross-section)."""
     lx, ly = scenario.size
