@@ -211,9 +211,12 @@ class CommandLimits(_Section):
     """The gait's speed limits; a command outside them is refused (QuadgslError)."""
 
     _prefix = "limits"
-    max_vx: float = param(0.35, 0.0, 1.0, "largest |forward speed| (m/s) the gait accepts")
-    max_vy: float = param(0.2, 0.0, 1.0, "largest |lateral speed| (m/s)")
-    max_wz: float = param(1.0, 0.0, 3.0, "largest |yaw rate| (rad/s)")
+    max_vx: float = param(
+        0.25, 0.0, 1.0,
+        "largest |forward speed| (m/s) the gait accepts: on rough ground 0.25 m/s forward tracks "
+        "(ratio 1.02) but 0.3 and 0.35 saturate near 0.2-0.25 m/s (backward 0.35 still tracks)")
+    max_vy: float = param(0.2, 0.0, 1.0, "largest |lateral speed| (m/s); 0.2 tracks on rough ground")
+    max_wz: float = param(1.0, 0.0, 3.0, "largest |yaw rate| (rad/s); 1.0 tracks on rough ground")
     max_accel: float = param(
         0.5, 0.01, 10.0,
         "slew-rate limit of the linear command (m/s²): 0.2 m/s is reached in 0.4 s, a gentle start")

@@ -141,8 +141,8 @@ class Walker:
         self.steps = 0
         self.fallen = False
         self.log.n = 0
-        self._feet_prev = self.data.site_xpos[self._feet, :2].copy()
-        self._contact_prev = self.data.sensordata[self._touch] > 0
+        self._feet_prev = self.data.site_xpos[self._feet].tolist()
+        self._contact_prev = self.data.sensordata[self._touch].tolist()
         self._warn0 = self._warnings()
 
     def _warnings(self) -> int:
@@ -178,17 +178,18 @@ class Walker:
         vx, vy, _ = st.velocity.tolist()
         wz = float(st.gyro[2])
         power = float(np.dot(np.abs(d.actuator_force[self._act]), np.abs(d.qvel[self._dof])))
-        feet = d.site_xpos[self._feet, :2]
-        contact = d.sensordata[self._touch] > 0
-        both = contact & self._contact_prev
-        nb = int(both.sum())
-        if nb:
-            dxy = feet - self._feet_prev
-            slip = float(np.dot(np.sqrt((dxy * dxy).sum(axis=1)), both)) / (nb * self.dt)
-        else:
-            slip = math.nan
-        self._feet_prev[:] = feet
-        self._contact_prev = contact
+        feet = d.site_xpos[self._feet].tolist()
+        contact = d.sensordata[self._touch].tolist()
+        prev, cprev = self._feet_prev, self._contact_prev
+        tot, nb = 0.0, 0
+        for j in range(4):
+            if contact[j] > 0.0 and cprev[j] > 0.0:
+                fx, fy, _ = feet[j]
+                px, py, _ = prev[j]
+                tot += math.hypot(fx - px, fy - py)
+                nb += 1
+        slip = tot / (nb * self.dt) if nb else math.nan
+        self._feet_prev, self._contact_prev = feet, contact
         yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
         self.log.row()[:] = (self.t, x, y, z, yaw, roll, pitch, vx, vy, wz, power, slip)
         if self.steps % self.params.check_every == 0:
