@@ -33,6 +33,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", default="1,2", help="comma list of worker counts to compare (default 1,2)")
     p.add_argument("--executor", default="local", choices=("local", "ray"), help="executor (default local)")
     p.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    p.add_argument("--worker-sessions", action="store_true",
+                   help="start each local worker in its own session: with Linux autogroup scheduling "
+                        "a busy machine shares CPU per session, so otherwise 2 workers get 1 share")
+    p.add_argument("--repeat", type=int, default=1, help="measure each worker count this many times, "
+                   "interleaved (1, 2, 1, 2, ...); report the median elapsed (default 1)")
     args = p.parse_args(argv)
 
     from quadgsl.experiments.sweep import SweepSpec, run_sweep
@@ -41,21 +46,26 @@ def main(argv: list[str] | None = None) -> int:
     spec = SweepSpec.from_args(sets, [args.command], terrain=args.terrain, seeds=args.seeds,
                                seconds=args.seconds, seed=args.seed)
     counts = [int(w) for w in args.workers.split(",")]
-    results = []
+    options = {"new_session": True} if args.worker_sessions else {}
     load_before = os.getloadavg()
-    for w in counts:
-        with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
-            t0 = time.perf_counter()
-            rep = run_sweep(spec, tmp, executor=args.executor, workers=w, progress=True, plots=False)
-            elapsed = time.perf_counter() - t0
-        if rep.failed:
-            print(f"{rep.failed} runs failed: {rep.first_error}", file=sys.stderr)
-            return 1
-        results.append({"workers": w, "runs": rep.executed, "elapsed_s": round(elapsed, 2),
-                        "sum_run_wall_s": round(rep.sum_run_wall_s, 2),
-                        "sum_run_cpu_s": round(rep.sum_run_cpu_s, 2),
-                        "parallelism": round(rep.sum_run_wall_s / elapsed, 3),
-                        "cpu_parallelism": round(rep.sum_run_cpu_s / elapsed, 3)})
+    trials: dict[int, list[dict]] = {w: [] for w in counts}
+    for _ in range(args.repeat):
+        for w in counts:
+            with tempfile.TemporaryDirectory(prefix="bench_sweep_") as tmp:
+                t0 = time.perf_counter()
+                rep = run_sweep(spec, tmp, executor=args.executor, workers=w, progress=True, plots=False,
+                                executor_options=options)
+                elapsed = time.perf_counter() - t0
+            if rep.failed:
+                print(f"{rep.failed} runs failed: {rep.first_error}", file=sys.stderr)
+                return 1
+            trials[w].append({"workers": w, "runs": rep.executed, "elapsed_s": round(elapsed, 2),
+                              "sum_run_wall_s": round(rep.sum_run_wall_s, 2),
+                              "sum_run_cpu_s": round(rep.sum_run_cpu_s, 2),
+                              "parallelism": round(rep.sum_run_wall_s / elapsed, 3),
+                              "cpu_parallelism": round(rep.sum_run_cpu_s / elapsed, 3)})
+    # per worker count: the trial with the median elapsed time
+    results = [sorted(trials[w], key=lambda r: r["elapsed_s"])[(len(trials[w]) - 1) // 2] for w in counts]
     base = results[0]["elapsed_s"]
     for r in results:
         r["speedup_vs_first"] = round(base / r["elapsed_s"], 3)
@@ -68,10 +78,22 @@ def main(argv: list[str] | None = None) -> int:
     for r in results:
         print(f"{r['workers']:>7} {r['elapsed_s']:>10.1f} {r['sum_run_wall_s']:>15.1f} {r['parallelism']:>12.2f} "
               f"{r['sum_run_cpu_s']:>14.1f} {r['cpu_parallelism']:>12.2f} {r['speedup_vs_first']:>9.2f}")
-    print(f"load average before {load_before[0]:.2f}, after {load_after[0]:.2f} (cores: {os.cpu_count()})")
+    autogroup = _read("/proc/sys/kernel/sched_autogroup_enabled")
+    print(f"load average before {load_before[0]:.2f}, after {load_after[0]:.2f} (cores: {os.cpu_count()}; "
+          f"autogroup scheduling: {autogroup}; workers in own sessions: {args.worker_sessions}; "
+          f"repeats: {args.repeat}, median shown)")
     print(json.dumps({"runs": len(spec.runs()), "seconds": spec.seconds, "results": results,
+                      "all_trials": trials, "worker_sessions": args.worker_sessions, "autogroup": autogroup,
                       "loadavg_before": load_before[0], "loadavg_after": load_after[0]}))
     return 0
+
+
+def _read(path: str) -> str | None:
+    try:
+        with open(path) as fh:
+            return fh.read().strip()
+    except OSError:
+        return None
 
 
 if __name__ == "__main__":

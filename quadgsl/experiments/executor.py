@@ -82,8 +82,11 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def _limit_threads() -> None:
-    """Worker initializer: one thread per numeric library (before they are imported)."""
+def _limit_threads(new_session: bool = False) -> None:
+    """Worker initializer: one thread per numeric library (before they are imported); with
+    ``new_session``, the worker leaves the caller's session (its own autogroup CPU share)."""
+    if new_session:
+        os.setsid()
     for name in THREAD_ENV_VARS:
         os.environ[name] = "1"
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -121,13 +124,18 @@ def run_tasks(
     progress: bool = True,
     desc: str = "tasks",
     start_method: str = "spawn",
+    new_session: bool = False,
 ) -> Iterator[TaskResult]:
     """Run ``fn(task)`` for each task in parallel; yield a :class:`TaskResult` as each finishes.
 
     executor: ``local`` | ``ray`` | ``serial``; workers: processes / Ray CPUs (default: the cores
     this process may use; never more than the number of tasks); on_result: called in this process
     with each result before it is yielded; progress: a tqdm bar on stderr; desc: the bar's label;
-    start_method: ``spawn`` or ``forkserver`` for the local executor.
+    start_method: ``spawn`` or ``forkserver`` for the local executor; new_session (local only):
+    start each worker in its own session. Linux with autogroup scheduling
+    (``/proc/sys/kernel/sched_autogroup_enabled`` = 1) shares the CPU per *session*, so on a busy
+    machine W workers in the caller's session get no more CPU than one; in their own sessions each
+    gets a share (they then also ignore the terminal's Ctrl-C, which the caller handles).
 
     A generator: iterate it (or call :func:`run_all`). Closing it early (``break``, an exception in
     ``on_result``, KeyboardInterrupt) cancels the tasks not yet started.
@@ -147,7 +155,7 @@ def run_tasks(
         elif executor == "ray":
             stream = _run_ray(fn, tasks, workers)
         else:
-            stream = _run_local(fn, tasks, workers, start_method)
+            stream = _run_local(fn, tasks, workers, start_method, new_session)
         for result in stream:
             if not result.ok:
                 failures += 1
@@ -181,9 +189,11 @@ def _run_serial(fn: Callable[[Any], Any], tasks: list[Any]) -> Iterator[TaskResu
         yield TaskResult(i, task, *_timed_call(fn, task))
 
 
-def _run_local(fn: Callable[[Any], Any], tasks: list[Any], workers: int, start_method: str) -> Iterator[TaskResult]:
+def _run_local(fn: Callable[[Any], Any], tasks: list[Any], workers: int, start_method: str,
+               new_session: bool) -> Iterator[TaskResult]:
     ctx = multiprocessing.get_context(start_method)
-    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_limit_threads)
+    pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_limit_threads,
+                                  initargs=(new_session,))
     try:
         futures = {pool.submit(_timed_call, fn, task): i for i, task in enumerate(tasks)}
         for fut in cf.as_completed(futures):

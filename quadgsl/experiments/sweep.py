@@ -540,13 +540,15 @@ def run_sweep(
     progress: bool = True,
     plots: bool = True,
     run_fn: Callable[[Run], dict[str, Any]] = run_one,
+    executor_options: dict[str, Any] | None = None,
 ) -> SweepReport:
     """Run the sweep into ``out`` (see the module docstring) and write its summary and plots.
 
     Validates everything (parameter points, commands, the output folder) before the first run.
     resume: skip the runs whose key is already in results.csv; max_runs: run at most that many of
     the missing runs now (the rest stay for a later ``--resume``); run_fn: the per-run function
-    (module-level, picklable; default :func:`run_one`)."""
+    (module-level, picklable; default :func:`run_one`); executor_options: extra keyword arguments
+    of :func:`quadgsl.experiments.executor.run_tasks` (e.g. ``new_session``)."""
     from quadgsl.experiments.executor import run_tasks
 
     out = Path(out)
@@ -565,7 +567,9 @@ def run_sweep(
         todo = todo[:max_runs]
     failed, first_error, wall_sum, cpu_sum = 0, None, 0.0, 0.0
     t0 = time.perf_counter()
-    for res in run_tasks(run_fn, todo, executor=executor, workers=workers, progress=progress, desc="sweep"):
+    stream = run_tasks(run_fn, todo, executor=executor, workers=workers, progress=progress, desc="sweep",
+                       **(executor_options or {}))
+    for res in stream:
         if res.ok:
             table.append(res.value)
             wall_sum += float(res.value.get("wall_seconds", res.wall_seconds))
