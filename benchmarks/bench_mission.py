@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 
@@ -75,6 +76,8 @@ def main(argv: list[str] | None = None) -> int:
         "physics_realtime_factor": round(phys_rtf, 1),
         "mission_over_physics": round(mission_rtf / phys_rtf, 3),
         "walker_over_physics": round(walker_rtf / phys_rtf, 3),
+        "load_average_1min": round(os.getloadavg()[0], 2),
+        "cores": os.cpu_count(),
         "target_realtime_factor": 20.0,
         "target_met": bool(mission_rtf >= 20.0),
     }
