@@ -110,7 +110,7 @@ class MissionConfig:
     video_fps: int = 20
     #: Most filaments drawn per frame (subsampled): keeps rendering fast.
     video_max_filaments: int = 300
-    #: Trajectory points drawn per frame (the most recent ones, subsampled).
+    #: Trajectory points drawn per frame (the whole path so far, subsampled).
     video_trail_points: int = 200
 
 

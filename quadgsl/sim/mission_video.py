@@ -6,8 +6,8 @@ Drawn into each frame through :meth:`quadgsl.sim.render.VideoRecorder.extra_geom
   ``[x, y, z, sigma]``), evenly subsampled to at most ``MissionConfig.video_max_filaments`` and drawn
   as small translucent spheres (a point cloud, as in the paper's GADEN figures);
 - the source: a red sphere on a thin red pole (visible above the obstacles);
-- the trajectory: the trunk's logged path as a line just above the ground (last
-  ``MissionConfig.video_trail_points`` points).
+- the trajectory: the trunk's whole logged path so far as a line just above the ground
+  (subsampled to at most ``MissionConfig.video_trail_points`` points).
 
 Time is compressed: one video second shows ``MissionConfig.video_speedup`` simulated seconds.
 """
@@ -92,7 +92,8 @@ class MissionVideo:
             self._next = video_t + 1.0 / self.cfg.video_fps
         self._tf = float(t_field)
         n = self.cfg.video_trail_points
-        pts = np.asarray(log_xyz[-n:], dtype=float).reshape(-1, 3)
+        step = max(1, -(-len(log_xyz) // n))  # the whole path so far, at most n points
+        pts = np.asarray(log_xyz[::step] + log_xyz[-1:], dtype=float).reshape(-1, 3)
         if len(pts):
             ground = self.terrain.ground_height(pts[:, 0], pts[:, 1])
             pts = np.column_stack([pts[:, :2], ground + self.style.trail_lift])
