@@ -210,3 +210,30 @@ def test_path_length_ignores_sway_but_not_progress():
     xy = np.column_stack([0.2 * t, 0.02 * np.sin(2 * np.pi * t / 0.6)])  # 2 cm sway, 0.6 s period
     assert M.path_length(xy, 1) > 2.1  # raw: the sway adds > 5 %
     assert M.path_length(xy, 12) == pytest.approx(2.0, rel=0.01)
+
+
+def test_video_shows_the_plume_filaments(tmp_path, monkeypatch):
+    """The mission video draws the field's filaments: a frame holds the plume's green points."""
+    monkeypatch.setenv("QUADGSL_CACHE", str(tmp_path))
+    from quadgsl.sim.render import ffmpeg_ready
+
+    class WithFilaments(SyntheticField):
+        def filaments(self, t):
+            rng = np.random.default_rng(0)  # a small cloud in front of the start, 0.3 m up
+            pts = np.column_stack([rng.uniform(1.5, 2.5, 60), rng.uniform(0.9, 1.6, 60), np.full(60, 0.3)])
+            return np.column_stack([pts, np.full(60, 0.1)])
+
+    setup = M.prepare_mission(TINY, "random", "a", M.MissionConfig(max_steps=1), field=WithFilaments(TINY))
+    setup.policy = Scripted((4,))
+    out = tmp_path / "m.mp4"
+    r = M.run_mission(setup, seed=0, video=out)
+    assert out.exists() and r.steps == 1
+    ffmpeg_ready()
+    import mediapy
+
+    frames = mediapy.read_video(out)
+    expected = (r.sim_seconds / setup.cfg.video_speedup) * setup.cfg.video_fps
+    assert abs(len(frames) - expected) <= 2
+    f = frames[len(frames) // 2].astype(int)
+    green = (f[..., 1] > 180) & (f[..., 0] < 140) & (f[..., 2] < 140)
+    assert green.sum() > 50  # the filament points are in view
