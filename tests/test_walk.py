@@ -153,3 +153,16 @@ def test_cli_posture_writes_png_csv_json(tmp_path, capsys):
     assert (out / "posture.png").read_bytes()[:4] == b"\x89PNG"
     lines = (out / "posture.csv").read_text().splitlines()
     assert len(lines) == 7 and "roll_rms_deg_on" in lines[0]
+
+
+def test_walker_can_skip_power_and_slip_logging():
+    from quadgsl.sim.walk import WalkParams
+
+    world = build_world()
+    walker = Walker(world, params=WalkParams(log_power_slip=False))
+    for _ in range(50):
+        walker.step((0.1, 0.0, 0.0))
+    assert np.isnan(walker.log.column("power")).all() and np.isnan(walker.log.column("slip")).all()
+    assert np.isfinite(walker.log.column("x")).all()
+    m = walker.metrics((0.1, 0.0, 0.0), startup_s=0.0)
+    assert m["mech_power_w"] is None and m["cost_of_transport"] is None and m["foot_slip"] is None

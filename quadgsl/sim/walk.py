@@ -63,6 +63,9 @@ class WalkParams:
     start_xy_noise: float = 0.1
     #: Distance below which cost of transport is not reported (m): turning on the spot.
     min_cot_distance: float = 0.2
+    #: Log the mechanical power and foot slip every control period (False: those columns are NaN,
+    #: saving ~10 µs per period for long missions that only need the pose).
+    log_power_slip: bool = True
     #: Longest walk run_walk accepts (s): bounds the preallocated log (12 floats per 10 ms).
     max_seconds: float = 3600.0
     #: Video frame rate (fps) and size (px).
@@ -125,6 +128,7 @@ class Walker:
                                           for leg in ("FL", "FR", "RL", "RR")]))
         self._body = world.trunk_body_id
         self._cos_fall = math.cos(math.radians(params.fall_tilt_deg))
+        self._log_power_slip = bool(params.log_power_slip)
         self.log = _Log(log_capacity)
         self._warn0 = 0
         self.reset_log()
@@ -177,19 +181,22 @@ class Walker:
         x, y, z = d.xpos[self._body].tolist()
         vx, vy, _ = st.velocity.tolist()
         wz = float(st.gyro[2])
-        power = float(np.dot(np.abs(d.actuator_force[self._act]), np.abs(d.qvel[self._dof])))
-        feet = d.site_xpos[self._feet].tolist()
-        contact = d.sensordata[self._touch].tolist()
-        prev, cprev = self._feet_prev, self._contact_prev
-        tot, nb = 0.0, 0
-        for j in range(4):
-            if contact[j] > 0.0 and cprev[j] > 0.0:
-                fx, fy, _ = feet[j]
-                px, py, _ = prev[j]
-                tot += math.hypot(fx - px, fy - py)
-                nb += 1
-        slip = tot / (nb * self.dt) if nb else math.nan
-        self._feet_prev, self._contact_prev = feet, contact
+        if self._log_power_slip:
+            power = float(np.dot(np.abs(d.actuator_force[self._act]), np.abs(d.qvel[self._dof])))
+            feet = d.site_xpos[self._feet].tolist()
+            contact = d.sensordata[self._touch].tolist()
+            prev, cprev = self._feet_prev, self._contact_prev
+            tot, nb = 0.0, 0
+            for j in range(4):
+                if contact[j] > 0.0 and cprev[j] > 0.0:
+                    fx, fy, _ = feet[j]
+                    px, py, _ = prev[j]
+                    tot += math.hypot(fx - px, fy - py)
+                    nb += 1
+            slip = tot / (nb * self.dt) if nb else math.nan
+            self._feet_prev, self._contact_prev = feet, contact
+        else:
+            power = slip = math.nan
         yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
         self.log.row()[:] = (self.t, x, y, z, yaw, roll, pitch, vx, vy, wz, power, slip)
         if self.steps % self.params.check_every == 0:
@@ -291,10 +298,12 @@ def _metrics(walker: Walker, command, startup_s: float, wall_seconds: float | No
     stride = max(1, int(round(0.1 / walker.dt)))
     xs, ys = x[sel][::stride], y[sel][::stride]
     dist = float(np.hypot(np.diff(xs), np.diff(ys)).sum()) if len(xs) > 1 else 0.0
-    power = float(log.column("power")[sel].mean())
+    pw = log.column("power")[sel]
+    power = float(np.nanmean(pw)) if np.isfinite(pw).any() else None
     dur = float(t[sel][-1] - t[sel][0]) if sel.sum() > 1 else 0.0
     mass = float(walker.world.params.total_mass)
-    cot = power * dur / (mass * 9.81 * dist) if dist >= walker.params.min_cot_distance else None
+    cot = (power * dur / (mass * 9.81 * dist)
+           if power is not None and dist >= walker.params.min_cot_distance else None)
     slip = log.column("slip")[sel]
     slip = float(np.nanmean(slip)) if np.isfinite(slip).any() else None
     fall_time = None
