@@ -258,7 +258,8 @@ class WalkResult:
     command is zero), ``roll_rms_deg``, ``pitch_rms_deg``, ``tilt_rms_deg`` (sqrt of the sum of the
     two mean squares), ``fell``, ``fall_time`` (s or None), ``distance_m`` (trunk path length in the
     horizontal plane, sampled at 10 Hz), ``displacement_m`` (net, start to end), ``mech_power_w``
-    (mean of Σ|τ·ω|), ``cost_of_transport`` (energy / (m g distance), None below 0.2 m),
+    (mean of Σ|τ·ω|; None with ``WalkParams(log_power_slip=False)``), ``cost_of_transport``
+    (energy / (m g distance), None below 0.2 m),
     ``foot_slip`` (mean slip speed of contact feet, m/s), ``controller_hz``, ``physics_dt``.
     """
 
