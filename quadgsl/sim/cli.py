@@ -42,13 +42,9 @@ def parse_overrides(items: list[str] | None) -> dict[str, str]:
 
 
 def _positive_seconds(text, flag: str = "--seconds") -> float:
-    try:
-        value = float(text)
-    except (TypeError, ValueError):
-        raise QuadgslError(f"{flag} must be a number, got {text!r}") from None
-    if not (value > 0 and math.isfinite(value)):
-        raise QuadgslError(f"{flag} must be positive, got {value}")
-    return value
+    from quadgsl.sim.walk import WalkParams, check_seconds
+
+    return check_seconds(text, flag, WalkParams().max_seconds)
 
 
 def _seed(text) -> int:

@@ -32,7 +32,7 @@ from quadgsl import QuadgslError
 from quadgsl.control.config import ControllerConfig
 from quadgsl.control.controller import Controller, RobotState, check_command
 
-__all__ = ["WalkParams", "Walker", "WalkResult", "run_walk", "make_terrain", "LOG_FIELDS"]
+__all__ = ["WalkParams", "Walker", "WalkResult", "run_walk", "make_terrain", "check_seconds", "LOG_FIELDS"]
 
 LOG_FIELDS = ("t", "x", "y", "z", "yaw", "roll", "pitch", "vx", "vy", "wz", "power", "slip")
 _COL = {n: i for i, n in enumerate(LOG_FIELDS)}
@@ -335,6 +335,20 @@ def _metrics(walker: Walker, command, startup_s: float, wall_seconds: float | No
     }
 
 
+def check_seconds(value: Any, name: str = "seconds", max_seconds: float | None = None) -> float:
+    """``value`` as a positive finite number of seconds (at most ``max_seconds``), or a
+    QuadgslError naming ``name``."""
+    try:
+        seconds = float(value)
+    except (TypeError, ValueError):
+        raise QuadgslError(f"{name} must be a number, got {value!r}") from None
+    if not (seconds > 0 and math.isfinite(seconds)):
+        raise QuadgslError(f"{name} must be positive, got {value}")
+    if max_seconds is not None and seconds > max_seconds:
+        raise QuadgslError(f"{name}={seconds} exceeds the longest walk, {max_seconds} s")
+    return seconds
+
+
 def make_terrain(terrain: Any, command, seconds: float, seed: int, params: WalkParams = WalkParams()):
     """A ``TerrainSpec`` for ``terrain``: a TerrainSpec is returned unchanged; ``"flat"`` or
     ``"rough"`` gives a square map (side from the expected path length, within
@@ -390,14 +404,7 @@ def run_walk(
     if not isinstance(config, ControllerConfig):
         raise QuadgslError(f"config must be a ControllerConfig, got {type(config).__name__}")
     cmd = check_command(command, config)
-    try:
-        seconds = float(seconds)
-    except (TypeError, ValueError):
-        raise QuadgslError(f"seconds must be a number, got {seconds!r}") from None
-    if not (seconds > 0 and math.isfinite(seconds)):
-        raise QuadgslError(f"seconds must be positive, got {seconds}")
-    if seconds > params.max_seconds:
-        raise QuadgslError(f"seconds={seconds} exceeds the longest walk, {params.max_seconds} s")
+    seconds = check_seconds(seconds, "seconds", params.max_seconds)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise QuadgslError(f"seed must be a non-negative integer, got {seed!r}")
     rng = np.random.default_rng(int(seed))
