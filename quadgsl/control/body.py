@@ -15,7 +15,11 @@ thus shortens the left legs; pitch > 0 (nose down) lengthens the front legs.
 * derivative from the IMU gyro (body rates, small-angle), not from differencing the angle;
 * anti-windup: the integral contribution is clamped to ``±integral_limit`` and integration
   stops while the output is saturated in the direction of the error (conditional integration);
-* output clamped to ``±output_limit`` per axis.
+* output clamped to ``±output_limit`` per axis;
+* per-axis gain multipliers ``roll_scale`` / ``pitch_scale``.
+
+The controller applies the vertical part of ``R p`` in full and the horizontal part scaled by
+``body.horizontal_fraction`` (see :mod:`quadgsl.control.config` for why).
 """
 
 from __future__ import annotations

@@ -6,10 +6,14 @@
 1. Reference point ``r_i = hip_i + (front_i·foot_x_offset, side_i·foot_y_offset, −body_height)``.
 2. Leg layer (:mod:`quadgsl.control.gait`): the command ``(vx, vy, wz)`` (slew-rate limited) gives
    the leg velocity ``v_i = (vx − wz·r_y, vy + wz·r_x)``; in stance the foot follows the sinusoidal
-   stance from its touchdown point backward at ``v_i``; in swing it follows the 12-point Bezier from
-   its lift-off point to the Raibert touchdown ``(T_st/2)·v_meas_i + kv·(v_meas_i − v_i)``.
+   stance from its touchdown point backward at ``v_i`` plus a slip correction (the integral of
+   command − estimate, ``raibert.speed_gain_ki``, clipped); in swing it follows the 12-point Bezier
+   from its lift-off point to the Raibert touchdown ``(T_st/2)·v_meas_i + kv·(v_meas_i − v_i)``
+   (``v_meas_i`` from the estimated linear velocity and the commanded yaw rate: the gyro's yaw rate
+   swings at the gait frequency).
 3. Body layer (:mod:`quadgsl.control.body`): the roll/pitch PID output rotates the foot targets
-   about the trunk centre, which levels the trunk.
+   about the trunk centre, which levels the trunk (the vertical part of the rotation in full, the
+   horizontal part scaled by ``body.horizontal_fraction``).
 4. Joint layer (:mod:`quadgsl.control.kinematics`): closed-form IK → 12 joint angles clipped to the
    joint ranges. ``last_reachable`` tells whether every target was reachable.
 
