@@ -66,7 +66,8 @@ def mission(tmp_path_factory):
     os.environ["QUADGSL_CACHE"] = str(tmp_path_factory.mktemp("cache"))
     field = SyntheticField(TINY)
     setup = M.prepare_mission(
-        TINY, "random", "a", M.MissionConfig(max_steps=len(SCRIPT), rough_default=True), field=field
+        # log every control period so that sample times fall on logged trunk poses
+        TINY, "random", "a", M.MissionConfig(max_steps=len(SCRIPT), rough_default=True, log_hz=100.0), field=field
     )
     spy = Spy(field)
     setup.field = spy
@@ -116,9 +117,8 @@ def test_gas_and_wind_are_sampled_at_the_sensor_sites(mission):
         assert len(after) > 20
         for t, p in after[::5]:
             k = int(np.argmin(np.abs(r.log_t - t)))
-            # the site offset turned with the logged trunk attitude; the log's time quantisation
-            # (≤ 25 ms at ≤ 0.2 m/s) and attitude rates leave < 1.5 cm
-            assert np.linalg.norm(p - (r.log_xyz[k] + _rot(*r.log_rpy[k]) @ off)) < 0.015
+            # the site offset turned with the logged trunk attitude (same control period)
+            assert np.linalg.norm(p - (r.log_xyz[k] + _rot(*r.log_rpy[k]) @ off)) < 0.005
     # the gas samples the mission stored are exactly those points
     assert len(r.sample_xyz) > 0
     stored = {tuple(np.round(p, 9)) for p in r.sample_xyz}
@@ -237,3 +237,18 @@ def test_video_shows_the_plume_filaments(tmp_path, monkeypatch):
     f = frames[len(frames) // 2].astype(int)
     green = (f[..., 1] > 180) & (f[..., 0] < 140) & (f[..., 2] < 140)
     assert green.sum() > 50  # the filament points are in view
+
+
+def test_cli_refuses_a_checkpoint_whose_network_window_differs_before_running(tmp_path, capsys):
+    pytest.importorskip("torch")
+    from quadgsl.cli import main
+    from quadgsl.search.dqn import policy_payload, save_torch
+    from quadgsl.search.env import EnvConfig
+    from quadgsl.search.network import DuelingQNet, NetConfig
+    from quadgsl.search.obs import ObsConfig
+
+    ck = tmp_path / "mismatch.pt"
+    save_torch(policy_payload(DuelingQNet(NetConfig(window=21)), ObsConfig(window=31), EnvConfig()), ck)
+    assert main(["run", "--scenario", "lab", "--policy", f"dqn:{ck}", "--start", "exp1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "window" in err[0]

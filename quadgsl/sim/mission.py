@@ -365,31 +365,11 @@ def _load_field_or_fail(load_field: Callable[[str], Any], target: str, spec: str
 
 
 def grid_maps(fld: Any, cell: float, dilate_radius: float) -> Any:
-    """:meth:`quadgsl.search.maps.GridMaps.from_field` with the field's own stationary start
-    (``steady_from_s``) as the loop start when it has one, so the grid maps, the field and the
-    mission fold time alike."""
+    """:meth:`quadgsl.search.maps.GridMaps.from_field` (its loop start is the field's own
+    ``steady_from_s``, so the grid maps, the field and the mission fold time alike)."""
     from quadgsl.search.maps import GridMaps
 
-    warmup = getattr(fld, "steady_from_s", None)
-    source = fld
-    gs = getattr(fld, "grid_series", None)
-    if gs is not None and not isinstance(gs(cell), tuple):
-        source = _SeriesAsTuple(fld)  # TODO(search): from_field unpacks a tuple (e2e_requests.md)
-    return GridMaps.from_field(source, cell=cell, dilate_radius=dilate_radius, warmup_s=warmup)
-
-
-class _SeriesAsTuple:
-    """A field whose ``grid_series`` returns ``(times, concentration, wind)``."""
-
-    def __init__(self, fld: Any):
-        self._f = fld
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self._f, name)
-
-    def grid_series(self, cell: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        g = self._f.grid_series(cell)
-        return g.times, g.concentration, g.wind
+    return GridMaps.from_field(fld, cell=cell, dilate_radius=dilate_radius)
 
 
 #: The last scenario loaded by name: ``{(spec, cell, dilate): (scenario, field, maps)}``.
@@ -415,12 +395,16 @@ def prepare_mission(
     from quadgsl.search.maps import GridMaps
 
     params = robot_params or RobotParams()
+    pol = _make_policy(policy, cfg)  # first: a bad policy fails fast, before the field is read
     if isinstance(scenario, str):
         key = (scenario, cfg.cell, params.footprint_radius)
         if key not in _LOADED:  # a campaign prepares many episodes of one scenario per process
+            from quadgsl.search.maps import load_maps
+
             scen, fld = load_scenario_and_field(scenario)
-            _LOADED.clear()
-            _LOADED[key] = (scen, fld, grid_maps(fld, cfg.cell, params.footprint_radius))
+            target = fld.path if getattr(fld, "path", None) else scenario
+            _LOADED.clear()  # gridded once per field file, cached on disk by the search area
+            _LOADED[key] = (scen, fld, load_maps(str(target), cfg.cell, params.footprint_radius))
         scen, fld, maps = _LOADED[key]
     else:
         if field is None:
@@ -430,7 +414,6 @@ def prepare_mission(
     occ = maps.occupancy
     label, xy = parse_start(start, scen)
     start_cell = check_start_cell(xy, occ, cfg.cell, label, scen.name)
-    pol = _make_policy(policy, maps, cfg)
     shortest = astar(occ, start_cell, goal_cells(occ, maps.source_cell)) * cfg.cell
     if not math.isfinite(shortest):
         raise QuadgslError(
@@ -820,7 +803,7 @@ def wind_reading(sensor: Any, t: float, position: np.ndarray, rotation: np.ndarr
     return np.asarray(r.to_world(rotation), dtype=float).reshape(2)
 
 
-def _make_policy(spec: str, maps: Any, cfg: MissionConfig) -> Any:
+def _make_policy(spec: str, cfg: MissionConfig) -> Any:
     """The deployment policy (``quadgsl.search.policies.make_policy``), its window checked."""
     from quadgsl.search.policies import make_policy
 
