@@ -56,6 +56,17 @@ def test_walks_the_commanded_way_on_rough_ground(command, axis, sign):
     assert sign * m["achieved"][axis] > 0.7 * abs(command[axis])
 
 
+def test_body_controller_keeps_the_trunk_more_level_on_rough_ground():
+    """The paper's claim for lateral and turning motion: less roll and tilt with the body PID
+    (one rough map, 12 s; the benchmark `quadgsl posture` measures five maps)."""
+    for command in ((0.0, 0.1, 0.0), (0.0, 0.0, 0.5)):
+        on = run_walk("rough", command, seconds=12.0, seed=1, body_control=True).metrics
+        off = run_walk("rough", command, seconds=12.0, seed=1, body_control=False).metrics
+        assert not on["fell"] and not off["fell"]
+        assert on["roll_rms_deg"] < 0.8 * off["roll_rms_deg"]
+        assert on["tilt_rms_deg"] < 0.8 * off["tilt_rms_deg"]
+
+
 @pytest.mark.slow
 def test_forward_on_rough_ground_with_body_control_keeps_speed_and_stays_up():
     """30 s at 0.2 m/s on the map (seed 1) where a full foot rotation (body.horizontal_fraction=1)
