@@ -183,7 +183,7 @@ def run_grid_episode(setup: Any, seed: int = 0) -> dict[str, Any]:
     import numpy as np
 
     from quadgsl.search.env import EnvConfig, GridEnv
-    from quadgsl.sim.mission import policy_act, _reset_policy, _grid_step_length
+    from quadgsl.sim.mission import policy_act, reset_policy, grid_step_length
 
     wall0 = time.perf_counter()
     rng = np.random.default_rng(seed)
@@ -193,7 +193,7 @@ def run_grid_episode(setup: Any, seed: int = 0) -> dict[str, Any]:
     env = GridEnv([setup.maps], 1, np.random.default_rng(seed), EnvConfig(speed=cfg.speed, max_steps=cfg.max_steps),
                   obs_cfg, transforms=False, autoreset=False)
     env.reset_envs([0], [0], [0], np.array([setup.start_cell]), [cfg.launch_offset_s])
-    _reset_policy(setup.policy, policy_rng, setup)
+    reset_policy(setup.policy, policy_rng, setup)
     from quadgsl.sim.mission import is_success_cell
 
     reason, steps, grid_len = "", 0, 0.0
@@ -208,7 +208,7 @@ def run_grid_episode(setup: Any, seed: int = 0) -> dict[str, Any]:
         if info["collision"][0]:
             collision, reason = True, "collision"
         else:
-            grid_len += _grid_step_length(a) * cfg.cell
+            grid_len += grid_step_length(a) * cfg.cell
             if info["success"][0]:
                 reason = "success"
             elif trunc[0]:

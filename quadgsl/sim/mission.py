@@ -521,7 +521,8 @@ def path_length(xy: np.ndarray, window: int) -> float:
     return float(np.sum(np.hypot(*np.diff(xy, axis=0).T)))
 
 
-def _grid_step_length(a: int) -> float:
+def grid_step_length(a: int) -> float:
+    """Length of heading ``a``'s cell step in cells (1 or √2)."""
     dy, dx = HEADING_OFFSETS[a]
     return math.sqrt(2.0) if dx and dy else 1.0
 
@@ -568,7 +569,7 @@ def run_mission(
     gas_clock = _SensorClock(gas_sensor, 10.0)
     wind_clock = _SensorClock(anemometer, 20.0)
     policy = setup.policy
-    _reset_policy(policy, policy_rng, setup)
+    reset_policy(policy, policy_rng, setup)
 
     recorder = None
     if video:
@@ -709,7 +710,7 @@ def run_mission(
                 reason = "fell" if fell else ("stuck" if t < cfg.time_limit_s else "time_limit")
                 break
             cell = nxt
-            grid_len += _grid_step_length(a) * cfg.cell
+            grid_len += grid_step_length(a) * cfg.cell
             gas, wind = take_reading()
             cells.append(cell), cell_t.append(t), cell_gas.append(gas), cell_wind.append(wind)
     finally:
@@ -817,7 +818,8 @@ def _make_policy(spec: str, cfg: MissionConfig) -> Any:
     return pol
 
 
-def _reset_policy(policy: Any, rng: np.random.Generator, setup: MissionSetup) -> None:
+def reset_policy(policy: Any, rng: np.random.Generator, setup: MissionSetup) -> None:
+    """Start an episode: the known occupancy, the cell size and the policy's generator."""
     policy.reset(setup.occupancy, setup.cfg.cell, rng)
 
 
