@@ -226,3 +226,14 @@ def test_real_sweep_limited_then_resumed_runs_only_the_missing_walks(tmp_path, c
         assert float(r["commanded_vx"]) == 0.2 and np.isfinite(float(r["achieved_vx"]))
         assert float(r["mech_power_w"]) >= 0 and float(r["wall_seconds"]) > 0
     assert (out / "param_gait.swing_height.png").exists() and (out / "summary.md").exists()
+
+
+def test_bump_height_is_part_of_the_run_identity_and_is_checked_before_running(tmp_path):
+    base = SweepSpec.from_args(["gait.swing_height=0.04"], ["0.2,0,0"], terrain="flat,rough", seeds=1)
+    bumpy = SweepSpec.from_args(["gait.swing_height=0.04"], ["0.2,0,0"], terrain="flat,rough", seeds=1,
+                                bump_height=0.04)
+    keys = {r.terrain: r.key for r in base.runs()}
+    bumpy_keys = {r.terrain: r.key for r in bumpy.runs()}
+    assert bumpy_keys["flat"] == keys["flat"] and bumpy_keys["rough"] != keys["rough"]
+    assert main(["sweep", "--set", "gait.swing_height=0.04", "--bump-height", "0.5", "--out", str(tmp_path / "x")]) == 2
+    assert not (tmp_path / "x").exists()

@@ -53,6 +53,8 @@ def _register_sweep(subparsers: argparse._SubParsersAction) -> None:
                    help="terrain/run seeds per point: --seed, --seed+1, ... (default 3)")
     p.add_argument("--seed", type=int, default=0, help="first seed; also seeds --samples (default 0)")
     p.add_argument("--seconds", type=float, default=10.0, metavar="S", help="simulated seconds per run (default 10)")
+    p.add_argument("--bump-height", type=float, default=None, metavar="H",
+                   help="peak bump height (m) of rough terrain (default: the terrain default, 0.03)")
     p.add_argument("--no-body-control", action="store_true", help="run without the body roll/pitch PID")
     p.add_argument("--out", metavar="DIR", help="output folder (required unless --list-params)")
     p.add_argument("--executor", choices=("local", "ray", "serial"), default="local",
@@ -88,7 +90,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise QuadgslError("--out DIR is required")
     spec = SweepSpec.from_args(args.sets, args.commands, terrain=args.terrain, seeds=args.seeds,
                                seconds=args.seconds, samples=args.samples, seed=args.seed,
-                               body_control=not args.no_body_control)
+                               body_control=not args.no_body_control, bump_height=args.bump_height)
     report = run_sweep(spec, args.out, executor=args.executor, workers=args.workers, resume=args.resume,
                        max_runs=args.max_runs, progress=not args.no_progress, plots=not args.no_plots)
     msg = (f"sweep {report.out}: {report.total} runs, {report.skipped} already done, {report.executed} run now, "

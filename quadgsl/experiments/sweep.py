@@ -200,7 +200,8 @@ class Run:
     """One walking run of a sweep (plain data: picklable for worker processes and Ray).
 
     params: ``((dotted_name, value), ...)`` in axis order; command: ``(vx, vy, wz)``; seed: the
-    terrain and run seed; terrain: ``flat`` | ``rough``; seconds: simulated time.
+    terrain and run seed; terrain: ``flat`` | ``rough``; seconds: simulated time; bump_height: peak
+    bump height (m) of rough ground (None: the terrain default, 0.03 m).
     """
 
     params: tuple[tuple[str, Any], ...]
@@ -209,6 +210,7 @@ class Run:
     terrain: str
     seconds: float
     body_control: bool = True
+    bump_height: float | None = None
 
     @property
     def key(self) -> str:
@@ -221,6 +223,8 @@ class Run:
             "seconds": float(self.seconds),
             "body_control": bool(self.body_control),
         }
+        if self.bump_height is not None:  # absent by default: keys of default-terrain sweeps unchanged
+            ident["bump_height"] = float(self.bump_height)
         return hashlib.sha1(json.dumps(ident, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -229,7 +233,8 @@ class SweepSpec:
     """What a sweep runs. ``samples=None``: the full grid of the axes; ``samples=K``: K random points.
 
     terrains: kinds; commands: ``((vx, vy, wz), ...)``; seeds: the number of seeds per point, run
-    seeds are ``seed, seed+1, ...``; seed: also seeds the random sampling; seconds: run length (s).
+    seeds are ``seed, seed+1, ...``; seed: also seeds the random sampling; seconds: run length (s);
+    bump_height: peak bump height (m) of rough terrain (None: the terrain default).
     """
 
     axes: tuple[Axis, ...]
@@ -240,6 +245,7 @@ class SweepSpec:
     samples: int | None = None
     seed: int = 0
     body_control: bool = True
+    bump_height: float | None = None
 
     def __post_init__(self) -> None:
         if not self.axes:
@@ -297,7 +303,8 @@ class SweepSpec:
     def runs(self) -> list[Run]:
         """Every run: point × command × terrain × seed (point slowest, seed fastest)."""
         return [
-            Run(p, tuple(c), self.seed + s, t, self.seconds, self.body_control)  # type: ignore[arg-type]
+            Run(p, tuple(c), self.seed + s, t, self.seconds, self.body_control,  # type: ignore[arg-type]
+                self.bump_height if t == "rough" else None)
             for p in self.points()
             for c in self.commands
             for t in self.terrains
@@ -310,6 +317,13 @@ class SweepSpec:
         from quadgsl.control.config import ControllerConfig
         from quadgsl.control.controller import check_command
 
+        if self.bump_height is not None:
+            from quadgsl.terrain.spec import TerrainSpec
+
+            try:
+                TerrainSpec(kind="rough", bump_height=self.bump_height)
+            except QuadgslError as exc:
+                raise QuadgslError(f"--bump-height: {exc}") from None
         base = ControllerConfig()
         for point in self.points():
             try:
@@ -332,6 +346,7 @@ class SweepSpec:
             "samples": self.samples,
             "seed": self.seed,
             "body_control": self.body_control,
+            "bump_height": self.bump_height,
         }
 
     @classmethod
@@ -345,13 +360,14 @@ class SweepSpec:
         samples: int | None = None,
         seed: int = 0,
         body_control: bool = True,
+        bump_height: float | None = None,
     ) -> "SweepSpec":
         """Build from command-line texts (``--set`` texts, ``--command`` texts, ``flat``/``rough``
         or a comma list of them)."""
         axes = tuple(parse_axis(s) for s in sets)
         cmds = tuple(parse_command(c) for c in commands) or ((0.2, 0.0, 0.0),)
         terrains = tuple(t.strip() for t in terrain.split(","))
-        return cls(axes, terrains, cmds, seeds, seconds, samples, seed, body_control)
+        return cls(axes, terrains, cmds, seeds, seconds, samples, seed, body_control, bump_height)
 
 
 def _point_text(point: Iterable[tuple[str, Any]]) -> str:
@@ -403,11 +419,14 @@ def row_from_walk(run: Run, result: Any) -> dict[str, Any]:
 def run_one(run: Run) -> dict[str, Any]:
     """Execute one run with :func:`quadgsl.sim.walk.run_walk` and return its CSV row (worker side)."""
     from quadgsl.control.config import ControllerConfig
-    from quadgsl.sim.walk import run_walk
+    from quadgsl.sim.walk import make_terrain, run_walk
 
     config = ControllerConfig().with_values(dict(run.params))
     # run_walk draws the rough bumps and the start jitter from the seed and sizes the map to the path
-    result = run_walk(run.terrain, run.command, run.seconds, run.seed, config=config, body_control=run.body_control)
+    terrain: Any = run.terrain
+    if run.bump_height is not None:
+        terrain = make_terrain(run.terrain, run.command, run.seconds, run.seed).with_values(bump_height=run.bump_height)
+    result = run_walk(terrain, run.command, run.seconds, run.seed, config=config, body_control=run.body_control)
     return row_from_walk(run, result)
 
 
@@ -681,7 +700,8 @@ def write_summary(rows: Sequence[dict[str, Any]], spec: SweepSpec, out: Path) ->
     md_cols = [*spec.names, "command", "terrain", "n", "tracking_error", "achieved_vx", "roll_rms_deg",
                "pitch_rms_deg", "foot_slip", "mech_power_w", "cost_of_transport", "fell"]
     lines = ["# Sweep summary", "",
-             f"{len(rows)} runs; means over seeds per combination ({spec.seeds} seeds of {spec.seconds:g} s). "
+             f"{len(rows)} runs; means over seeds per combination ({spec.seeds} seeds of {spec.seconds:g} s"
+             f"{'' if spec.bump_height is None else f'; rough bumps {spec.bump_height:g} m'}). "
              "`fell` is the fraction of runs that fell.", "",
              "| " + " | ".join(md_cols) + " |", "|" + "---|" * len(md_cols)]
     for s in summary:
