@@ -119,7 +119,11 @@ def test_frames_loop_over_the_stationary_part(boxes):
     idx = boxes.frame_index(np.array([0.0, end, end + boxes.frame_dt, end + 1000.0]))
     assert idx[0] == 0 and idx[1] == len(boxes.times) - 1
     assert first <= idx[2] < len(boxes.times) and first <= idx[3] < len(boxes.times)
-    assert idx[2] == first  # one frame past the end wraps to the start of the loop
+    # the plume engineer's rule: t → warmup + (t − warmup) mod (duration − warmup)
+    assert idx[2] == first + 1
+    period = count * boxes.frame_dt
+    t = boxes.warmup_s + 7.0
+    assert boxes.frame_index(np.array([t + 3 * period]))[0] == boxes.frame_index(np.array([t]))[0]
 
 
 def test_gymnasium_wrapper_passes_env_checker(boxes):

@@ -32,7 +32,7 @@ import numpy as np
 from scipy.special import k0
 
 from quadgsl import QuadgslError
-from quadgsl.search.maps import HEADING_STEPS
+from quadgsl.search.maps import HEADING_STEPS, free_headings
 
 _ANGLES = np.arange(8) * (math.pi / 4)
 
@@ -86,12 +86,7 @@ class GridBaseline:
         self.heading = int(rng.integers(0, 8))
 
     def free_headings(self, cell) -> np.ndarray:
-        ny, nx = self.occ.shape
-        n = np.asarray(cell)[None, :] + HEADING_STEPS[:, ::-1]
-        inside = (n[:, 0] >= 0) & (n[:, 0] < ny) & (n[:, 1] >= 0) & (n[:, 1] < nx)
-        ok = inside.copy()
-        ok[inside] = ~self.occ[n[inside, 0], n[inside, 1]]
-        return ok
+        return free_headings(self.occ, cell)
 
     def closest_free(self, cell, want: int) -> int:
         """The free heading closest in angle to ``want`` (ties broken at random)."""

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from quadgsl import QuadgslError
-from quadgsl.search.maps import HEADING_STEPS
+from quadgsl.search.maps import free_headings
 from quadgsl.search.obs import CH_CONC, CH_OBSTACLE, CH_VISITS, CH_WIND_X, CH_WIND_Y, N_CHANNELS, ObsConfig
 
 
@@ -54,13 +54,7 @@ class ObservationBuilder:
 
     def free_headings(self, position) -> np.ndarray:
         """``(8,)`` bool: headings whose next cell is inside the map and free."""
-        iy, ix = self.cell_of(position)
-        ny, nx = self.occupancy.shape
-        n = np.array([iy, ix])[None, :] + HEADING_STEPS[:, ::-1]
-        inside = (n[:, 0] >= 0) & (n[:, 0] < ny) & (n[:, 1] >= 0) & (n[:, 1] < nx)
-        ok = inside.copy()
-        ok[inside] = ~self.occupancy[n[inside, 0], n[inside, 1]]
-        return ok
+        return free_headings(self.occupancy, self.cell_of(position))
 
     def build(self, position) -> np.ndarray:
         """The ``(5, N, N)`` float32 window centred on the cell of ``position``."""

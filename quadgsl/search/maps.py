@@ -51,6 +51,16 @@ HEADING_STEPS = np.array(
 )
 
 
+def free_headings(occupancy: np.ndarray, cell) -> np.ndarray:
+    """``(8,)`` bool: the headings whose next cell from ``cell (iy, ix)`` is inside the map and free."""
+    ny, nx = occupancy.shape
+    n = np.asarray(cell, dtype=np.int64)[None, :] + HEADING_STEPS[:, ::-1]
+    inside = (n[:, 0] >= 0) & (n[:, 0] < ny) & (n[:, 1] >= 0) & (n[:, 1] < nx)
+    ok = inside.copy()
+    ok[inside] = ~occupancy[n[inside, 0], n[inside, 1]]
+    return ok
+
+
 def heading_of_step(dx: int, dy: int) -> int:
     """Heading index of a unit cell step ``(dx, dy)``."""
     hit = np.flatnonzero((HEADING_STEPS[:, 0] == dx) & (HEADING_STEPS[:, 1] == dy))
