@@ -16,7 +16,19 @@ thus shortens the left legs; pitch > 0 (nose down) lengthens the front legs.
 * anti-windup: the integral contribution is clamped to ``±integral_limit`` and integration
   stops while the output is saturated in the direction of the error (conditional integration);
 * output clamped to ``±output_limit`` per axis;
-* per-axis gain multipliers ``roll_scale`` / ``pitch_scale``.
+* per-axis gain multipliers ``roll_scale`` / ``pitch_scale``;
+* gain scheduling of the pitch axis on the forward command (``update(..., forward_command=vx)``):
+  with the "still weight" ``w = max(0, 1 − |vx| / pitch_schedule_vx)`` the pitch multiplier is
+  ``pitch_scale + w·(pitch_scale_still − pitch_scale)``. Walking forward the trot pitches nose-up
+  by itself and strong pitch gains fight it (speed lost, roll-over); walking sideways or turning on
+  the spot they remove the pitch wobble that the weak forward-walking gains leave;
+* a repetitive (gait-phase-indexed) feedforward on both axes, ``update(..., gait_phase=φ)`` with
+  ``φ`` in [0, 1) over one gait period: a table of ``repetitive_bins`` corrections per axis; the
+  tilt error measured in bin ``k`` updates bin ``k − lead`` (``repetitive_lead`` s earlier, the
+  servo/trunk lag) as ``ff ← forget·ff + gain·e`` (clamped to ``±repetitive_limit``), and
+  ``w·ff[k]`` is added to the PID output. It learns the trot's periodic tilt (pitch at twice the
+  gait frequency) that the PID, limited by the servos' lag, leaves. Off while walking forward
+  (``w = 0``) and when no phase is given.
 
 The controller applies the vertical part of ``R p`` in full and the horizontal part scaled by
 ``body.horizontal_fraction`` (see :mod:`quadgsl.control.config` for why).
@@ -26,7 +38,7 @@ from __future__ import annotations
 
 from math import cos, sin
 
-from quadgsl.control.config import BodyPIDConfig
+from quadgsl.control.config import BodyPIDConfig, GaitConfig
 
 __all__ = ["BodyPID", "tilt_matrix", "rotate_point"]
 
@@ -36,21 +48,28 @@ def _clip(v: float, lim: float) -> float:
 
 
 class BodyPID:
-    """Two independent PIDs (roll, pitch) with the same gains. Call :meth:`update` once per control
-    period ``dt``; :meth:`reset` clears the integrators and filters."""
+    """Two independent PIDs (roll, pitch) with the same gains (per-axis multipliers) plus the
+    repetitive feedforward. Call :meth:`update` once per control period ``dt``; ``gait_period`` (s,
+    default ``GaitConfig().period``) converts ``repetitive_lead`` to table bins; :meth:`reset`
+    clears the integrators, filters and the feedforward tables."""
 
-    __slots__ = ("cfg", "dt", "alpha", "f_roll", "f_pitch", "i_roll", "i_pitch", "u_roll", "u_pitch", "_first")
+    __slots__ = ("cfg", "dt", "alpha", "f_roll", "f_pitch", "i_roll", "i_pitch", "u_roll", "u_pitch", "_first",
+                 "ff_roll", "ff_pitch", "_lead_bins")
 
-    def __init__(self, cfg: BodyPIDConfig, dt: float):
+    def __init__(self, cfg: BodyPIDConfig, dt: float, gait_period: float | None = None):
         self.cfg = cfg
         self.dt = float(dt)
         self.alpha = self.dt / (cfg.filter_tau + self.dt)
+        period = GaitConfig().period if gait_period is None else float(gait_period)
+        self._lead_bins = round(cfg.repetitive_lead * cfg.repetitive_bins / period)
         self.reset()
 
     def reset(self) -> None:
         self.f_roll = self.f_pitch = 0.0
         self.i_roll = self.i_pitch = 0.0  # integral contributions ki·∫e (rad)
         self.u_roll = self.u_pitch = 0.0
+        n = self.cfg.repetitive_bins
+        self.ff_roll, self.ff_pitch = [0.0] * n, [0.0] * n  # phase-indexed feedforward (rad)
         self._first = True
 
     def _axis(self, e: float, rate: float, integ: float, scale: float = 1.0) -> tuple[float, float]:
@@ -65,9 +84,14 @@ class BodyPID:
         return _clip(u, lim), new_i
 
     def update(self, roll: float, pitch: float, roll_rate: float, pitch_rate: float,
-               roll_target: float = 0.0, pitch_target: float = 0.0) -> tuple[float, float]:
+               roll_target: float = 0.0, pitch_target: float = 0.0,
+               forward_command: float | None = None, gait_phase: float | None = None
+               ) -> tuple[float, float]:
         """New correction ``(u_roll, u_pitch)`` (rad) from the IMU roll/pitch (rad) and the body
-        angular rates about x and y (rad/s)."""
+        angular rates about x and y (rad/s). ``forward_command`` (m/s, the forward speed being
+        commanded) schedules the pitch gains and the repetitive term (see :meth:`still_weight`);
+        ``None`` = no scheduling (``pitch_scale``, no repetitive term). ``gait_phase`` in [0, 1)
+        (fraction of the gait period) indexes the repetitive feedforward; ``None`` = off."""
         if self._first:
             self.f_roll, self.f_pitch, self._first = roll, pitch, False
         a = self.alpha
@@ -76,8 +100,38 @@ class BodyPID:
         self.u_roll, self.i_roll = self._axis(self.f_roll - roll_target, roll_rate, self.i_roll,
                                               self.cfg.roll_scale)
         self.u_pitch, self.i_pitch = self._axis(self.f_pitch - pitch_target, pitch_rate, self.i_pitch,
-                                                self.cfg.pitch_scale)
+                                                self.pitch_gain_scale(forward_command))
+        c = self.cfg
+        if gait_phase is not None and c.repetitive_gain > 0.0:
+            w = self.still_weight(forward_command)
+            if w > 0.0:
+                n = c.repetitive_bins
+                k = int(gait_phase * n) % n
+                j = (k - self._lead_bins) % n  # the bin whose correction shaped this error
+                g, q, lim = c.repetitive_gain, c.repetitive_forget, c.repetitive_limit
+                er, ep = self.f_roll - roll_target, self.f_pitch - pitch_target
+                self.ff_roll[j] = _clip(q * self.ff_roll[j] + g * er, lim)
+                self.ff_pitch[j] = _clip(q * self.ff_pitch[j] + g * ep, lim)
+                lo = c.output_limit
+                self.u_roll = _clip(self.u_roll + w * self.ff_roll[k], lo)
+                self.u_pitch = _clip(self.u_pitch + w * self.ff_pitch[k], lo)
         return self.u_roll, self.u_pitch
+
+    def still_weight(self, forward_command: float | None) -> float:
+        """Weight in [0, 1] of the "still" (zero forward command) gains: ``1 − |vx| /
+        pitch_schedule_vx`` clipped at 0; 0 for ``None``."""
+        if forward_command is None:
+            return 0.0
+        w = 1.0 - abs(forward_command) / self.cfg.pitch_schedule_vx
+        return w if w > 0.0 else 0.0
+
+    def pitch_gain_scale(self, forward_command: float | None) -> float:
+        """Pitch gain multiplier for a forward command (m/s): ``pitch_scale_still`` at 0,
+        ``pitch_scale`` from ``|vx| >= pitch_schedule_vx`` on (and for ``None``), linear in
+        between."""
+        c = self.cfg
+        w = self.still_weight(forward_command)
+        return c.pitch_scale + w * (c.pitch_scale_still - c.pitch_scale) if w > 0.0 else c.pitch_scale
 
 
 def tilt_matrix(u_roll: float, u_pitch: float) -> tuple[float, ...]:

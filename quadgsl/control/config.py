@@ -187,6 +187,41 @@ class BodyPIDConfig(_Section):
         "multiplier of all three gains on the pitch axis: full pitch gains fought the trot's "
         "natural nose-up pitch at 0.2 m/s forward, halving the speed and rolling the robot over; "
         "0.3 keeps forward speed and still removes the slow pitch")
+    pitch_scale_still: float = param(
+        1.2, 0.0, 3.0,
+        "pitch gain multiplier (all three gains) at zero forward command (walking sideways, "
+        "turning on the spot), blended linearly into pitch_scale as |vx command| grows to "
+        "pitch_schedule_vx: the weak forward-walking 0.3 left lateral pitch RMS at 0.91x of the "
+        "uncontrolled walk on one rough map; 1.2 (with the repetitive term) gives <= 0.55x on "
+        "seeds 0-4 (1.0-1.5 all pass; stronger scaling worsens roll through the trot's diagonal "
+        "support, 2.0 gave roll 1.08x)")
+    pitch_schedule_vx: float = param(
+        0.05, 0.001, 1.0,
+        "|forward command| (m/s, slew-limited) from which on the gains are the forward-walking "
+        "ones (pitch_scale, no repetitive term); below the benchmark's 0.15-0.2 m/s, so forward "
+        "and backward walking are unchanged")
+    repetitive_gain: float = param(
+        0.2, 0.0, 1.0,
+        "learning gain of the gait-phase-indexed repetitive feedforward on roll and pitch "
+        "(fraction of the tilt error added to the table each gait cycle; 0 = off), active with "
+        "the still weight of pitch_schedule_vx: it cancels the trot's periodic tilt (pitch at "
+        "twice the gait frequency, 4-8 Hz, that the PID leaves); 0.1-0.4 work alike")
+    repetitive_bins: int = param(
+        30, 4, 200,
+        "phase bins of that table over one gait period; 30 = one per 10 ms control period")
+    repetitive_lead: float = param(
+        0.12, 0.0, 0.2,
+        "lead (s) between a feedforward correction and the tilt error it is learned from (servo "
+        "and trunk lag); tuned on rough lateral walking: 0 and 0.15 worse, 0.06-0.12 good, 0.12 "
+        "best for roll")
+    repetitive_forget: float = param(
+        0.98, 0.5, 1.0,
+        "factor applied to a table entry at each update (once per gait cycle; 1 = never forget): "
+        "0.98 forgets the terrain's non-periodic part in ~50 cycles (15 s)")
+    repetitive_limit: float = param(
+        0.05, 0.0, 0.3,
+        "clamp of each feedforward table entry (rad); 0.05 rad (3 deg) is above the periodic tilt "
+        "(~1 deg) and keeps a bad table harmless")
     horizontal_fraction: float = param(
         0.3, 0.0, 1.0,
         "fraction of the horizontal part of the foot rotation applied (1 = the full rotation "

@@ -13,7 +13,8 @@
    swings at the gait frequency).
 3. Body layer (:mod:`quadgsl.control.body`): the roll/pitch PID output rotates the foot targets
    about the trunk centre, which levels the trunk (the vertical part of the rotation in full, the
-   horizontal part scaled by ``body.horizontal_fraction``).
+   horizontal part scaled by ``body.horizontal_fraction``); the pitch gains are scheduled on the
+   slew-limited forward command (stronger when it is near zero, see :class:`BodyPID`).
 4. Joint layer (:mod:`quadgsl.control.kinematics`): closed-form IK → 12 joint angles clipped to the
    joint ranges. ``last_reachable`` tells whether every target was reachable.
 
@@ -97,7 +98,7 @@ class Controller:
         self._qmax = [float(v) for v in self.kin.q_max]
         self._qmin[2] = max(self._qmin[2], c.joint.knee_min)
         self._qmax[2] = min(self._qmax[2], c.joint.knee_max)
-        self.body = BodyPID(c.body, self.dt)
+        self.body = BodyPID(c.body, self.dt, g.period)
         lim = c.limits
         self._slew_steps = (lim.max_accel * self.dt, lim.max_accel * self.dt, lim.max_yaw_accel * self.dt)
         rb, st = c.raibert, c.stance
@@ -177,7 +178,8 @@ class Controller:
         svx, svy, swz = vx + si[0], vy + si[1], wz + si[2]
         t_st, Lmax, lim_td = K.t_stance, K.max_half_stride, K.max_touchdown
         if self.body_control:
-            ur, up = self.body.update(state.roll, state.pitch, float(gyro[0]), float(gyro[1]))
+            ur, up = self.body.update(state.roll, state.pitch, float(gyro[0]), float(gyro[1]),
+                                      forward_command=vx, gait_phase=(t % K.period) / K.period)
             R = tilt_matrix(ur, up)
         else:
             R = None
