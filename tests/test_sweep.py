@@ -237,3 +237,13 @@ def test_bump_height_is_part_of_the_run_identity_and_is_checked_before_running(t
     assert bumpy_keys["flat"] == keys["flat"] and bumpy_keys["rough"] != keys["rough"]
     assert main(["sweep", "--set", "gait.swing_height=0.04", "--bump-height", "0.5", "--out", str(tmp_path / "x")]) == 2
     assert not (tmp_path / "x").exists()
+
+
+def test_report_rebuilds_the_summary_from_the_stored_spec_without_running(tmp_path, capsys):
+    spec = SweepSpec.from_args(["gait.swing_height=0.02,0.04"], ["0.2,0,0", "0,0,-0.5"], seeds=2, seconds=1)
+    run_sweep(spec, tmp_path, executor="serial", run_fn=_fake_walk, progress=False, plots=False)
+    before = (tmp_path / "summary.csv").read_text()
+    (tmp_path / "summary.csv").unlink()
+    assert main(["sweep", "--out", str(tmp_path), "--report", "--no-plots"]) == 0
+    assert "rewritten from 8 runs" in capsys.readouterr().out
+    assert (tmp_path / "summary.csv").read_text() == before

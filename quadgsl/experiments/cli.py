@@ -69,6 +69,8 @@ def _register_sweep(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--list-params", action="store_true", help="list the sweepable parameters and exit")
+    p.add_argument("--report", action="store_true",
+                   help="only rewrite DIR's summary and plots from DIR/sweep.json + results.csv (runs nothing)")
     p.add_argument("--json", action="store_true", help="print a JSON summary as the last line")
     p.set_defaults(func=_cmd_sweep)
 
@@ -84,10 +86,16 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         for name, typ, (lo, hi), default in ControllerConfig.field_names():
             print(f"{name:28s} {typ.__name__:5s} [{lo}, {hi}] default {default}  {docs.get(name, '')}")
         return 0
-    from quadgsl.experiments.sweep import SweepSpec, run_sweep
+    from quadgsl.experiments.sweep import SweepSpec, report_sweep, run_sweep
 
     if not args.out:
         raise QuadgslError("--out DIR is required")
+    if args.report:
+        n = report_sweep(args.out, plots=not args.no_plots)
+        print(f"sweep {args.out}: summary{'' if args.no_plots else ' and plots'} rewritten from {n} runs")
+        if args.json:
+            print_json({"out": args.out, "rows": n})
+        return 0
     spec = SweepSpec.from_args(args.sets, args.commands, terrain=args.terrain, seeds=args.seeds,
                                seconds=args.seconds, samples=args.samples, seed=args.seed,
                                body_control=not args.no_body_control, bump_height=args.bump_height)

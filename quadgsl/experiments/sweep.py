@@ -609,6 +609,34 @@ def run_sweep(
                        elapsed, wall_sum, first_error, cpu_sum)
 
 
+def load_spec(out: str | os.PathLike) -> SweepSpec:
+    """The :class:`SweepSpec` stored in ``out/sweep.json``."""
+    path = Path(out) / "sweep.json"
+    try:
+        d = json.loads(path.read_text())["spec"]
+        return SweepSpec.from_args(
+            [f"{a['name']}={a['set']}" for a in d["axes"]], [",".join(map(repr, c)) for c in d["commands"]],
+            terrain=",".join(d["terrains"]), seeds=d["seeds"], seconds=d["seconds"], samples=d["samples"],
+            seed=d["seed"], body_control=d["body_control"], bump_height=d.get("bump_height"))
+    except (OSError, json.JSONDecodeError, KeyError, TypeError) as exc:
+        raise QuadgslError(f"{path}: not a sweep spec ({type(exc).__name__}: {exc})") from None
+
+
+def report_sweep(out: str | os.PathLike, plots: bool = True) -> int:
+    """Rewrite ``out``'s summary (and plots) from its sweep.json and results.csv, running nothing
+    (e.g. after an interrupted sweep, or with another version of the plotting). Returns the number
+    of rows used."""
+    out = Path(out)
+    spec = load_spec(out)
+    rows = _rows_of(ResultsTable(out / "results.csv", columns_for(spec.names)), spec.runs())
+    if not rows:
+        raise QuadgslError(f"{out}/results.csv has no finished run of this sweep")
+    write_summary(rows, spec, out)
+    if plots:
+        plot_sweep(rows, spec, out)
+    return len(rows)
+
+
 def _rows_of(table: ResultsTable, runs: Sequence[Run]) -> list[dict[str, Any]]:
     """The table's rows of this sweep's runs, typed (numbers as float, ids as str)."""
     wanted = {r.key for r in runs}
@@ -749,7 +777,7 @@ def plot_sweep(rows: Sequence[dict[str, Any]], spec: SweepSpec, out: Path) -> li
     ncol = 4
     nrow = math.ceil(len(PLOT_METRICS) / ncol)
     for name in spec.names:
-        fig, axs = plt.subplots(nrow, ncol, figsize=(4 * ncol, 3.2 * nrow), squeeze=False)
+        fig, axs = plt.subplots(nrow, ncol, figsize=(4 * ncol, 3.2 * nrow), squeeze=False, layout="constrained")
         for ax, metric in zip(axs.flat, PLOT_METRICS):
             for terrain, *cmd in series:
                 sub = [r for r in rows if (r["terrain"], r["commanded_vx"], r["commanded_vy"], r["commanded_wz"])
@@ -775,14 +803,13 @@ def plot_sweep(rows: Sequence[dict[str, Any]], spec: SweepSpec, out: Path) -> li
         spread = "mean ± std over seeds" if spec.samples is None else "random points, mean over seeds"
         others = " (averaged over the other parameters)" if len(spec.names) > 1 else ""
         fig.suptitle(f"sweep: metrics vs {name} — {spread}{others}")
-        fig.tight_layout()
         written.append(_save(fig, out / f"param_{name}.png"))
         plt.close(fig)
     if len(spec.names) == 2 and spec.samples is None:
         a, b = spec.axes
         per_row = ncol * nrow  # every metric of one (terrain, command) series
         fig, axs = plt.subplots(nrow * len(series), ncol, figsize=(4.2 * ncol, 3.4 * nrow * len(series)),
-                                squeeze=False)
+                                squeeze=False, layout="constrained")
         for k, (terrain, *cmd) in enumerate(series):
             sub = [r for r in rows if (r["terrain"], r["commanded_vx"], r["commanded_vy"], r["commanded_wz"])
                    == (terrain, *cmd)]
@@ -809,7 +836,6 @@ def plot_sweep(rows: Sequence[dict[str, Any]], spec: SweepSpec, out: Path) -> li
             for ax in cells[len(PLOT_METRICS):per_row]:
                 ax.axis("off")
         fig.suptitle("two-parameter sweep: mean over seeds")
-        fig.tight_layout()
         written.append(_save(fig, out / "heatmap.png"))
         plt.close(fig)
     return written
