@@ -119,7 +119,6 @@ def test_repetitive_feedforward_learns_the_periodic_tilt():
     assert not any(pid.ff_roll + pid.ff_pitch)
 
 
-@pytest.mark.slow
 def test_lateral_walk_on_rough_ground_body_control_removes_pitch_wobble():
     """Issue 2: walking left on rough map 3 the old controller left pitch RMS at 0.91x of the
     uncontrolled walk (the target is <= 0.6x for roll and pitch). 20 s, like `quadgsl posture`."""
