@@ -247,3 +247,45 @@ def test_report_rebuilds_the_summary_from_the_stored_spec_without_running(tmp_pa
     assert main(["sweep", "--out", str(tmp_path), "--report", "--no-plots"]) == 0
     assert "rewritten from 8 runs" in capsys.readouterr().out
     assert (tmp_path / "summary.csv").read_text() == before
+
+
+@pytest.mark.slow
+def test_a_sweep_interrupted_by_ctrl_c_keeps_its_finished_rows_and_resume_completes_it(tmp_path):
+    """SIGINT to a running `quadgsl sweep` (real 1 s walks): exit 130, only complete rows on disk,
+    and --resume runs exactly the runs that are missing."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "intr"
+    args = ["sweep", "--set", "gait.swing_height=0.03:0.05:4", "--command", "0.2,0,0", "--seeds", "2",
+            "--seconds", "1", "--out", str(out), "--workers", "1", "--no-progress", "--no-plots"]
+    proc = subprocess.Popen([sys.executable, "-m", "quadgsl", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    csv_path = out / "results.csv"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if csv_path.exists() and len(csv_path.read_text().splitlines()) >= 2:  # header + one row
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    kept = _read_csv(csv_path)
+    assert 1 <= len(kept) < 8
+    assert main([*args, "--resume", "--executor", "serial", "--json"]) == 0
+    rows = _read_csv(csv_path)
+    assert rows[:len(kept)] == kept
+    assert len(rows) == 8 and len({r["key"] for r in rows}) == 8
+
+
+def test_random_sampling_sweep_summarises_each_sampled_point_and_draws_no_grid_heat_map(tmp_path):
+    spec = SweepSpec.from_args(["gait.swing_height=0.02:0.06", "raibert.kv=0:0.1"], ["0.2,0,0"], samples=5,
+                               seeds=2, seconds=1, seed=3)
+    run_sweep(spec, tmp_path, executor="serial", run_fn=_fake_walk, progress=False)
+    summary = _read_csv(tmp_path / "summary.csv")
+    assert len(summary) == 5 and all(s["n"] == "2" for s in summary)
+    assert (tmp_path / "param_raibert.kv.png").exists() and not (tmp_path / "heatmap.png").exists()
