@@ -29,6 +29,7 @@ limits before the task function's module loads numpy.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import dataclasses
 import multiprocessing
 import os
@@ -93,6 +94,23 @@ def _limit_threads(new_session: bool = False) -> None:
     torch = sys.modules.get("torch")
     if torch is not None:  # already imported by the main module of a spawned child
         torch.set_num_threads(1)
+
+
+@contextlib.contextmanager
+def _single_thread_env() -> Iterator[None]:
+    """Set the thread variables to 1 in this process's environment while workers are started, so a
+    spawned child has them from its first line (its copy of the caller's main module may import
+    numpy before the initializer runs); restored afterwards."""
+    saved = {name: os.environ.get(name) for name in THREAD_ENV_VARS}
+    os.environ.update({name: "1" for name in THREAD_ENV_VARS})
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+            else:
+                os.environ[name] = value
 
 
 def _timed_call(fn: Callable[[Any], Any], task: Any) -> tuple[Any, str | None, float, float]:
@@ -195,7 +213,8 @@ def _run_local(fn: Callable[[Any], Any], tasks: list[Any], workers: int, start_m
     pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_limit_threads,
                                   initargs=(new_session,))
     try:
-        futures = {pool.submit(_timed_call, fn, task): i for i, task in enumerate(tasks)}
+        with _single_thread_env():  # the first submit starts every worker process
+            futures = {pool.submit(_timed_call, fn, task): i for i, task in enumerate(tasks)}
         for fut in cf.as_completed(futures):
             i = futures[fut]
             try:
