@@ -28,7 +28,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="MuJoCo quadruped with olfaction: walking, plumes, gas-source search.",
     )
     parser.add_argument("--version", action="version", version=f"quadgsl {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    # dest is not "command": `quadgsl walk --command VX,VY,WZ` uses that name for its own option
+    sub = parser.add_subparsers(dest="subcommand", metavar="COMMAND")
     for name in COMMAND_MODULES:
         try:
             module = importlib.import_module(name)
@@ -49,10 +50,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except QuadgslError as exc:
-        print(f"quadgsl {args.command}: error: {exc}", file=sys.stderr)
+        print(f"quadgsl {args.subcommand}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"quadgsl {args.command}: interrupted", file=sys.stderr)
+        print(f"quadgsl {args.subcommand}: interrupted", file=sys.stderr)
         return 130
 
 
