@@ -58,8 +58,9 @@ class MissionConfig:
     launch_offset_s: float = 30.0
     #: Decision budget: the grid environment's 450-step episode limit (paper, training).
     max_steps: int = 450
-    #: Simulated-time cap (s): 450 cells at ~3 s each plus margin; ends hopeless missions.
-    time_limit_s: float = 1800.0
+    #: Simulated-time cap (s): a safety net only — 450 decisions at up to 8 s each, so the decision
+    #: budget (as in the grid environment) is what ends a long search, not this cap.
+    time_limit_s: float = 3600.0
     #: Walking speed command (m/s). The grid environment assumes 0.2 m/s (EnvConfig.speed), but the
     #: trot survives mission-style direction changes reliably only at 0.15 m/s (measured on the lab:
     #: yaw runaways and falls at 0.2 m/s; see docs in README e2e section).
