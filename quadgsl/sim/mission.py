@@ -61,14 +61,14 @@ class MissionConfig:
     #: Simulated-time cap (s): a safety net only — 450 decisions at up to 8 s each, so the decision
     #: budget (as in the grid environment) is what ends a long search, not this cap.
     time_limit_s: float = 3600.0
-    #: Walking speed command (m/s). The grid environment assumes 0.2 m/s (EnvConfig.speed), but the
-    #: trot survives mission-style direction changes reliably only at 0.15 m/s (measured on the lab:
-    #: yaw runaways and falls at 0.2 m/s; see docs in README e2e section).
-    speed: float = 0.15
-    #: Bound (m/s) on |vx| + |vy| of the body command: a (0.14, 0.14) m/s diagonal command lets the
+    #: Walking speed command (m/s): the grid environment's (EnvConfig.speed). With the body
+    #: controller of 23:10 UTC the trot had yaw runaways and falls at 0.2 m/s in missions (0.15 m/s
+    #: was used then); the retuned controller (00:01 UTC) walks the same missions steadily.
+    speed: float = 0.2
+    #: Bound (m/s) on |vx| + |vy| of the body command: a (0.14, 0.14) m/s diagonal command let the
     #: trot's yaw run away and tip over on flat ground, while 0.2 m/s along either axis and
-    #: (0.1, 0.1) are steady (measured with quadgsl.sim.walk.Walker, 10 s runs); = speed.
-    max_l1_speed: float = 0.15
+    #: (0.1, 0.1) were steady (measured with quadgsl.sim.walk.Walker, 10 s runs).
+    max_l1_speed: float = 0.2
     #: Position gain (1/s) of the approach: speed = min(speed, k·distance), slows down over the last
     #: 0.13 m so the direction change at a cell happens slowly (fewer upsets of the trot).
     position_gain: float = 1.5
