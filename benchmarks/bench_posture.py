@@ -1,0 +1,65 @@
+"""Body-controller target over several rough maps: roll and pitch RMS with the body controller
+≤ 0.6× without it, for lateral and rotating motion (issue 2).
+
+Runs the paper's motion test (``quadgsl posture``: six motions × with/without body control) for
+each seed and counts the lateral/rotating walks whose roll AND pitch ratios are within the limit.
+
+    python benchmarks/bench_posture.py --seeds 5 --seconds 20 --workers 2 --json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import tempfile
+import time
+
+from quadgsl.sim.posture import run_posture
+
+TARGET_MOTIONS = ("left", "right", "ccw", "cw")  # lateral and rotating: the issue's target motions
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seeds", type=int, default=5, help="rough maps 0..N-1 (default 5)")
+    ap.add_argument("--seconds", type=float, default=20.0, help="length of each walk (default 20 s)")
+    ap.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    ap.add_argument("--limit", type=float, default=0.6, help="ratio with/without to reach (default 0.6)")
+    ap.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    args = ap.parse_args(argv)
+
+    t0 = time.perf_counter()
+    walks = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for seed in range(args.seeds):
+            rows = run_posture(f"{tmp}/s{seed}", seconds=args.seconds, seed=seed, workers=args.workers)["rows"]
+            for r in rows:
+                walks.append({
+                    "seed": seed, "motion": r["motion"],
+                    "roll_ratio": r["roll_rms_deg_on"] / max(r["roll_rms_deg_off"], 1e-12),
+                    "pitch_ratio": r["pitch_rms_deg_on"] / max(r["pitch_rms_deg_off"], 1e-12),
+                    "tilt_ratio": r["tilt_ratio"], "fell": bool(r["fell_on"] or r["fell_off"]),
+                })
+    target = [w for w in walks if w["motion"] in TARGET_MOTIONS]
+    ok = [w for w in target if w["roll_ratio"] <= args.limit and w["pitch_ratio"] <= args.limit]
+    for w in walks:
+        mark = "" if w["motion"] not in TARGET_MOTIONS else ("  ok" if w in ok else "  MISS")
+        print(f"seed {w['seed']} {w['motion']:8s} roll {w['roll_ratio']:.2f}x pitch {w['pitch_ratio']:.2f}x "
+              f"tilt {w['tilt_ratio']:.2f}x fell={w['fell']}{mark}")
+    summary = {
+        "seeds": args.seeds, "seconds": args.seconds, "limit": args.limit,
+        "target_walks": len(target), "within_limit": len(ok),
+        "worst_roll_ratio": max(w["roll_ratio"] for w in target),
+        "worst_pitch_ratio": max(w["pitch_ratio"] for w in target),
+        "falls": sum(w["fell"] for w in walks), "wall_s": time.perf_counter() - t0,
+    }
+    print(f"lateral + rotating: {len(ok)}/{len(target)} walks with roll and pitch ≤ {args.limit}x "
+          f"(worst roll {summary['worst_roll_ratio']:.2f}x, pitch {summary['worst_pitch_ratio']:.2f}x), "
+          f"falls {summary['falls']}")
+    if args.json:
+        print(json.dumps(summary))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
