@@ -557,9 +557,11 @@ def run_mission(
     terrain = terrain_for_scenario(setup.scenario, rough_default=cfg.rough_default)
     x0, y0 = setup.start_xy
     world = build_world(terrain, start=(x0, y0, 0.0), params=setup.robot_params)
-    from quadgsl.sim.walk import LOG_FIELDS, Walker
+    from quadgsl.sim.walk import LOG_FIELDS, Walker, WalkParams
 
-    body = Walker(world, controller_config)  # falls: its WalkParams (trunk < 8 cm above ground or tilt > 60°)
+    # falls: the Walker's rule (trunk < 8 cm above ground or tilt > 60°); the mission reads no
+    # power or slip, so the walker does not compute them in its control loop
+    body = Walker(world, controller_config, params=WalkParams(log_power_slip=False))
     i_roll, i_pitch, i_yaw = (LOG_FIELDS.index(k) for k in ("roll", "pitch", "yaw"))
     lim = body.config.limits
     limits = (float(lim.max_vx), float(lim.max_vy))
