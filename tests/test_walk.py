@@ -177,3 +177,35 @@ def test_walker_can_skip_power_and_slip_logging():
     assert np.isfinite(walker.log.column("x")).all()
     m = walker.metrics((0.1, 0.0, 0.0), startup_s=0.0)
     assert m["mech_power_w"] is None and m["cost_of_transport"] is None and m["foot_slip"] is None
+
+
+@pytest.mark.parametrize("command, words", [((float("nan"), 0.0, 0.0), "not finite"),
+                                            ((0.0, 9.0, 0.0), "vy"), ((0.0, 0.0, -9.0), "wz"),
+                                            ((0.1, 0.0), "three numbers"), ("abc", "three numbers")])
+def test_walker_step_rejects_bad_commands_with_the_limit_named(command, words):
+    walker = Walker(build_world())
+    with pytest.raises(QuadgslError, match=words):
+        walker.step(command)
+    assert walker.steps == 0
+
+
+@pytest.mark.parametrize("with_box", [False, True])
+def test_fall_check_uses_the_ground_height_below_the_trunk(with_box):
+    """A trunk lowered to 5 cm above the ground counts as fallen (on bumps, and on a box top where
+    the ground is high), one at standing height does not."""
+    from quadgsl.terrain import TerrainSpec
+
+    spec = TerrainSpec(size=(6.0, 6.0), kind="rough", bump_height=0.05, seed=1)
+    if with_box:
+        spec = TerrainSpec(size=(6.0, 6.0), kind="rough", bump_height=0.05, seed=1,
+                           boxes=np.array([[3.0, 3.0, 1.0, 1.0, 0.0]]), box_heights=np.array([0.3]))
+    world = build_world(spec, start=(3.0, 3.0, 0.0))
+    walker = Walker(world)
+    ground = float(spec.ground_height(3.0, 3.0))
+    d = world.data
+    for height, fallen in ((0.19, False), (0.05, True)):
+        walker.fallen = False
+        d.qpos[world.root_qpos_adr + 2] = ground + height
+        mujoco.mj_kinematics(world.model, d)
+        walker.check()
+        assert walker.fallen is fallen, (height, ground)

@@ -18,7 +18,8 @@
 4. Joint layer (:mod:`quadgsl.control.kinematics`): closed-form IK → 12 joint angles clipped to the
    joint ranges. ``last_reachable`` tells whether every target was reachable.
 
-The hot path is pure-Python scalar math (no numpy temporaries): ~35 µs per call on this machine.
+The hot path is pure-Python scalar math (no numpy temporaries, constants unpacked once per call,
+the IK inlined per leg with its geometry precomputed): ~30 µs per call on this machine.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from quadgsl import QuadgslError
 from quadgsl.control.body import BodyPID, tilt_matrix
 from quadgsl.control.config import ControllerConfig
 from quadgsl.control.gait import TROT_OFFSETS, leg_phase, swing_profile
-from quadgsl.control.kinematics import LegKinematics, leg_ik_scalar
+from quadgsl.control.kinematics import LegKinematics, scalar_leg_ik
 from quadgsl.robot.params import DEFAULT_PARAMS, RobotParams
 
 __all__ = ["RobotState", "Controller", "check_command"]
@@ -84,6 +85,7 @@ class Controller:
         self.params = robot_params or DEFAULT_PARAMS
         self.body_control = bool(body_control)
         self.kin = LegKinematics.from_params(self.params)
+        self._ik = scalar_leg_ik(self.kin.l1, self.kin.l2, self.kin.d)
         c = self.config
         g = c.gait
         self.dt = c.dt
@@ -102,13 +104,14 @@ class Controller:
         lim = c.limits
         self._slew_steps = (lim.max_accel * self.dt, lim.max_accel * self.dt, lim.max_yaw_accel * self.dt)
         rb, st = c.raibert, c.stance
-        self._k = SimpleNamespace(
-            period=g.period, duty=g.duty, t_stance=c.t_stance, swing_height=g.swing_height,
-            depth=st.depth, max_half_stride=st.max_half_stride,
-            max_touchdown=st.max_half_stride + rb.max_offset, kv=rb.kv, max_offset=rb.max_offset,
-            vel_alpha=self.dt / (rb.velocity_filter + self.dt), speed_ki=rb.speed_gain_ki,
-            speed_lims=(rb.speed_correction_limit, rb.speed_correction_limit, rb.yaw_correction_limit),
-            horizontal_fraction=c.body.horizontal_fraction)
+        # the hot loop's constants, unpacked once per step (fewer attribute lookups)
+        self._k = (
+            g.period, g.duty, 1.0 - g.duty, c.t_stance, g.swing_height, st.depth, st.max_half_stride,
+            st.max_half_stride + rb.max_offset, rb.kv, rb.max_offset, self.dt / (rb.velocity_filter + self.dt),
+            rb.speed_gain_ki, (rb.speed_correction_limit, rb.speed_correction_limit, rb.yaw_correction_limit),
+            c.body.horizontal_fraction)
+        #: per leg: (index, reference point, diagonal pair, hip, side) for the control loop
+        self._legs = tuple((i, *self.ref[i], _PAIR[i], *self._hips[i], self._side[i]) for i in range(4))
         self.q = np.zeros(12)
         self.reset()
 
@@ -137,12 +140,12 @@ class Controller:
     def _ik_into(self, feet) -> bool:
         ok = True
         q = self.q
-        l1, l2, d = self.kin.l1, self.kin.l2, self.kin.d
+        ik = self._ik
         (amin, hmin, kmin), (amax, hmax, kmax) = self._qmin, self._qmax
         for i in range(4):
             hx, hy, hz = self._hips[i]
             fx, fy, fz = feet[i]
-            a, h, k, r = leg_ik_scalar(fx - hx, fy - hy, fz - hz, self._side[i], l1, l2, d)
+            a, h, k, r = ik(fx - hx, fy - hy, fz - hz, self._side[i])
             if a < amin or a > amax or h < hmin or h > hmax or k < kmin or k > kmax:
                 r = False
                 a = amin if a < amin else (amax if a > amax else a)
@@ -158,44 +161,48 @@ class Controller:
     def step(self, t: float, state: RobotState, command) -> np.ndarray:
         """Servo targets ``(12,)`` (``data.ctrl`` order; a buffer reused between calls) for time
         ``t`` (s), estimated ``state`` and body-frame command ``(vx, vy, wz)``."""
-        K = self._k
+        (period, duty, swing_frac, t_st, h_sw, depth, Lmax, lim_td, kv, clip_fb, a, speed_ki, speed_lims,
+         hfrac) = self._k
         self._slew(command)
         # velocity estimate, low-passed
-        vel, gyro = state.velocity, state.gyro
-        a = K.vel_alpha
+        mvx, mvy, _ = state.velocity.tolist()
+        g0, g1, g2 = state.gyro.tolist()
         vf = self.v_f
-        vf[0] += a * (float(vel[0]) - vf[0])
-        vf[1] += a * (float(vel[1]) - vf[1])
-        vf[2] += a * (float(gyro[2]) - vf[2])
-        vx, vy, wz = self.cmd
+        vf[0] += a * (mvx - vf[0])
+        vf[1] += a * (mvy - vf[1])
+        vf[2] += a * (g2 - vf[2])
+        cmd = self.cmd
+        vx, vy, wz = cmd
         # integral speed correction against slip (added to the stance speed)
         si = self.speed_i
-        if K.speed_ki > 0.0:
-            g_dt = K.speed_ki * self.dt
-            for j, lim in enumerate(K.speed_lims):
-                v = si[j] + g_dt * (self.cmd[j] - vf[j])
+        if speed_ki > 0.0:
+            g_dt = speed_ki * self.dt
+            for j in range(3):
+                lim = speed_lims[j]
+                v = si[j] + g_dt * (cmd[j] - vf[j])
                 si[j] = lim if v > lim else (-lim if v < -lim else v)
         svx, svy, swz = vx + si[0], vy + si[1], wz + si[2]
-        t_st, Lmax, lim_td = K.t_stance, K.max_half_stride, K.max_touchdown
         if self.body_control:
-            ur, up = self.body.update(state.roll, state.pitch, float(gyro[0]), float(gyro[1]),
-                                      forward_command=vx, gait_phase=(t % K.period) / K.period)
-            R = tilt_matrix(ur, up)
+            ur, up = self.body.update(state.roll, state.pitch, g0, g1,
+                                      forward_command=vx, gait_phase=(t % period) / period)
+            R0, R1, R2, R3, R4, R5, R6, R7, R8 = tilt_matrix(ur, up)
+            tilt = True
         else:
-            R = None
-        hfrac = K.horizontal_fraction
+            tilt = False
         half_t = 0.5 * t_st
-        g_fb = half_t + K.kv  # Raibert feedback gain on (v - v_des): (T_st/2)·v + kv·(v − v_des)
-        clip_fb = K.max_offset
-        depth, h_sw = K.depth, K.swing_height
-        # the diagonal pairs share their phase: evaluate phase (and swing profile) once per pair
-        ph = (leg_phase(t, K.period, K.duty, 0.0), leg_phase(t, K.period, K.duty, 0.5))
+        g_fb = half_t + kv  # Raibert feedback gain on (v - v_des): (T_st/2)·v + kv·(v − v_des)
+        # the diagonal pairs share their phase (gait.leg_phase, inlined) and their swing profile
+        tp = t / period
+        phi0, phi1 = (tp + 0.0) % 1.0, (tp + 0.5) % 1.0
+        ph = ((True, phi0 / duty) if phi0 < duty else (False, (phi0 - duty) / swing_frac),
+              (True, phi1 / duty) if phi1 < duty else (False, (phi1 - duty) / swing_frac))
         prof = [None, None]
-        feet, ref, offs, tds, los, stance = self.feet, self.ref, self.off, self.td, self.lo, self.stance
+        feet, offs, tds, los, stance, q = self.feet, self.off, self.td, self.lo, self.stance, self.q
         mx, my = vf[0], vf[1]
-        for i in range(4):
-            rx, ry, rz = ref[i]
-            pair = _PAIR[i]
+        ik = self._ik
+        (amin, hmin, kmin), (amax, hmax, kmax) = self._qmin, self._qmax
+        ok = True
+        for i, rx, ry, rz, pair, hpx, hpy, hpz, side in self._legs:
             in_stance, s = ph[pair]
             off = offs[i]
             if in_stance:
@@ -233,17 +240,28 @@ class Controller:
                 if pr is None:
                     pr = prof[pair] = swing_profile(s)
                 u, w = pr
-                ox, oy, oz = lo[0] + (px - lo[0]) * u, lo[1] + (py - lo[1]) * u, h_sw * w
+                lx, ly = lo
+                ox, oy, oz = lx + (px - lx) * u, ly + (py - ly) * u, h_sw * w
             off[0], off[1] = ox, oy
             fx, fy, fz = rx + ox, ry + oy, rz + oz
-            if R is not None:
-                rx_ = R[0] * fx + R[1] * fy + R[2] * fz
-                ry_ = R[3] * fx + R[4] * fy + R[5] * fz
-                fz = R[6] * fx + R[7] * fy + R[8] * fz
+            if tilt:
+                rx_ = R0 * fx + R1 * fy + R2 * fz
+                ry_ = R3 * fx + R4 * fy + R5 * fz
+                fz = R6 * fx + R7 * fy + R8 * fz
                 fx, fy = fx + hfrac * (rx_ - fx), fy + hfrac * (ry_ - fy)
             f3 = feet[i]
             f3[0], f3[1], f3[2] = fx, fy, fz
-        self._ik_into(feet)
+            # joint layer (_ik_into, inlined for the loop)
+            qa, qh, qk, r = ik(fx - hpx, fy - hpy, fz - hpz, side)
+            if qa < amin or qa > amax or qh < hmin or qh > hmax or qk < kmin or qk > kmax:
+                r = False
+                qa = amin if qa < amin else (amax if qa > amax else qa)
+                qh = hmin if qh < hmin else (hmax if qh > hmax else qh)
+                qk = kmin if qk < kmin else (kmax if qk > kmax else qk)
+            ok = ok and r
+            j = 3 * i
+            q[j], q[j + 1], q[j + 2] = qa, qh, qk
+        self.last_reachable = ok
         self.t_last = t
         return self.q
 

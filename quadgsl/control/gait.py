@@ -71,6 +71,7 @@ def _power_coeffs(ctrl: np.ndarray) -> tuple[float, ...]:
 
 _PX = _power_coeffs(BEZIER_X)
 _PZ = _power_coeffs(BEZIER_Z)
+assert len(_PX) == len(_PZ) == 12  # swing_profile's unrolled Horner
 #: Apex of the z table over s in [0, 1] (0.9731): z is divided by it so the apex equals h.
 APEX_FACTOR = float(bezier(np.linspace(0.0, 1.0, 4001), BEZIER_Z).max())
 
@@ -80,12 +81,13 @@ def swing_profile(s: float) -> tuple[float, float]:
     overshooting to −0.25 and 1.25 as the table's ±1.5 do) and ``w`` is the height in units of the
     clearance (0 at both ends, apex exactly 1)."""
     s = 0.0 if s < 0.0 else (1.0 if s > 1.0 else s)
-    x = 0.0
-    for c in _PX:
-        x = x * s + c
-    z = 0.0
-    for c in _PZ:
-        z = z * s + c
+    # Horner's rule on the degree-11 power bases, unrolled (the control loop calls this every period)
+    a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11 = _PX
+    x = ((((((((((a0 * s + a1) * s + a2) * s + a3) * s + a4) * s + a5) * s + a6) * s + a7) * s + a8) * s
+           + a9) * s + a10) * s + a11
+    a0, a1, a2, a3, a4, a5, a6, a7, a8, a9, a10, a11 = _PZ
+    z = ((((((((((a0 * s + a1) * s + a2) * s + a3) * s + a4) * s + a5) * s + a6) * s + a7) * s + a8) * s
+           + a9) * s + a10) * s + a11
     return 0.5 * (x + 1.0), z / APEX_FACTOR
 
 

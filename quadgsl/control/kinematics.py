@@ -27,13 +27,14 @@ nearest reachable distance (and flagged); every arccos argument is clipped to [â
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 from math import acos, atan2, cos, sin, sqrt
 
 import numpy as np
 
 from quadgsl.robot.params import DEFAULT_PARAMS, LEGS, RobotParams, leg_signs
 
-__all__ = ["LegKinematics", "leg_fk", "leg_ik", "leg_ik_scalar"]
+__all__ = ["LegKinematics", "leg_fk", "leg_ik", "leg_ik_scalar", "scalar_leg_ik"]
 
 #: Margin (m) kept from the fully folded leg when a target is clamped (avoids D = 0).
 _REACH_MARGIN = 1e-6
@@ -90,36 +91,54 @@ def leg_ik_scalar(
     x: float, y: float, z: float, side: float, l1: float, l2: float, d: float
 ) -> tuple[float, float, float, bool]:
     """Scalar fast path of :func:`leg_ik` for one leg (pure ``math``: ~15x faster than numpy on
-    4 legs, used in the control loop): ``(abduction, hip, knee, reachable)``."""
-    ok = True
-    r2 = y * y + z * z
-    L2 = r2 - d * d
-    if L2 < -_TOL:
-        ok = False
-    L = sqrt(L2) if L2 > 0.0 else 0.0
-    a = atan2(z, y) - atan2(-L, side * d)
-    D2 = x * x + L * L
+    4 legs): ``(abduction, hip, knee, reachable)``. The control loop calls
+    :func:`scalar_leg_ik` ``(l1, l2, d)`` once and then the returned function (same results)."""
+    return scalar_leg_ik(l1, l2, d)(x, y, z, side)
+
+
+@lru_cache(maxsize=16)
+def scalar_leg_ik(l1: float, l2: float, d: float):
+    """``ik(x, y, z, side) -> (abduction, hip, knee, reachable)`` for legs of thigh ``l1``, shank
+    ``l2`` and lateral offset ``d`` (m): :func:`leg_ik_scalar` with the geometry's constants computed
+    once (the control loop's IK; ``x, y, z`` in the leg frame, ``side`` +1 left / âˆ’1 right)."""
+    dd = d * d
     dmin, dmax = abs(l1 - l2), l1 + l2
-    if D2 > dmax * dmax + _TOL or D2 < dmin * dmin - _TOL:
-        ok = False
-        D = sqrt(D2)
-        Dc = min(max(D, dmin + _REACH_MARGIN), dmax)
-        sc = Dc / max(D, 1e-12)
-        x, L, D2 = x * sc, L * sc, Dc * Dc
-    c = (D2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
-    c = 1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)
-    k = -acos(c)
-    h = atan2(-x, L) - atan2(l2 * sin(k), l1 + l2 * cos(k))
-    # wrap to (-pi, pi]
-    if a > 3.141592653589793:
-        a -= 6.283185307179586
-    elif a <= -3.141592653589793:
-        a += 6.283185307179586
-    if h > 3.141592653589793:
-        h -= 6.283185307179586
-    elif h <= -3.141592653589793:
-        h += 6.283185307179586
-    return a, h, k, ok
+    reach_hi, reach_lo = dmax * dmax + _TOL, dmin * dmin - _TOL
+    d_lo = dmin + _REACH_MARGIN
+    l1sq, l2sq, den = l1 * l1, l2 * l2, 2.0 * l1 * l2
+    neg_tol = -_TOL
+    PI, TWO_PI = 3.141592653589793, 6.283185307179586
+
+    def ik(x: float, y: float, z: float, side: float) -> tuple[float, float, float, bool]:
+        ok = True
+        L2 = y * y + z * z - dd
+        if L2 < neg_tol:
+            ok = False
+        L = sqrt(L2) if L2 > 0.0 else 0.0
+        a = atan2(z, y) - atan2(-L, side * d)
+        D2 = x * x + L * L
+        if D2 > reach_hi or D2 < reach_lo:
+            ok = False
+            D = sqrt(D2)
+            Dc = min(max(D, d_lo), dmax)
+            sc = Dc / max(D, 1e-12)
+            x, L, D2 = x * sc, L * sc, Dc * Dc
+        c = (D2 - l1sq - l2sq) / den
+        c = 1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)
+        k = -acos(c)
+        h = atan2(-x, L) - atan2(l2 * sin(k), l1 + l2 * cos(k))
+        # wrap to (-pi, pi]
+        if a > PI:
+            a -= TWO_PI
+        elif a <= -PI:
+            a += TWO_PI
+        if h > PI:
+            h -= TWO_PI
+        elif h <= -PI:
+            h += TWO_PI
+        return a, h, k, ok
+
+    return ik
 
 
 @dataclass(frozen=True, eq=False)

@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import math
 import time
+from math import asin, atan2, hypot, isfinite, nan
+from operator import mul
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -120,15 +122,24 @@ class Walker:
                 f"whole multiple of the physics step {world.timestep} s")
         self.state = RobotState(gyro=world.sensor("imu_gyro"), velocity=world.sensor("trunk_vel"))
         self._quat = world.sensor("imu_quat")
-        m = self.model
+        m, d = self.model, self.data
         self._act = _as_slice(world.actuator_ids)
         self._dof = _as_slice(world.joint_qvel_adr)
         self._feet = _as_slice(world.foot_site_ids)
         self._touch = _as_slice(np.array([m.sensor_adr[world._id(mujoco.mjtObj.mjOBJ_SENSOR, f"{leg}_contact")]
                                           for leg in ("FL", "FR", "RL", "RR")]))
         self._body = world.trunk_body_id
+        # the hot loop reads through cached views of the MjData buffers (fixed for its lifetime)
+        self._ctrl, self._xpos_trunk = d.ctrl, d.xpos[self._body]
+        self._read_force = _reader(d.actuator_force, self._act)
+        self._read_dof_vel = _reader(d.qvel, self._dof)
+        self._read_feet = _reader(d.site_xpos, self._feet)
+        self._read_touch = _reader(d.sensordata, self._touch)
+        self._warning_counts = d.warning.number
+        self._lim = self.config.limits
         self._cos_fall = math.cos(math.radians(params.fall_tilt_deg))
         self._log_power_slip = bool(params.log_power_slip)
+        self._ground_top_of: tuple = (None, None)  # (terrain, upper bound of its ground height)
         self.log = _Log(log_capacity)
         self._warn0 = 0
         self.reset_log()
@@ -145,74 +156,90 @@ class Walker:
         self.steps = 0
         self.fallen = False
         self.log.n = 0
-        self._feet_prev = self.data.site_xpos[self._feet].tolist()
-        self._contact_prev = self.data.sensordata[self._touch].tolist()
+        self._feet_prev = self._read_feet()
+        self._contact_prev = self._read_touch()
         self._warn0 = self._warnings()
 
     def _warnings(self) -> int:
-        return int(self.data.warning.number.sum())
+        return sum(self._warning_counts.tolist())
 
     # ------------------------------------------------------------------ one control period
     def step(self, command) -> None:
         """One control period with the body-frame command ``(vx, vy, wz)``."""
-        cmd = check_command(command, self.config)
+        # check_command's fast path: a plain, finite, in-limit command (the common case)
+        try:
+            c0, c1, c2 = command
+            cmd = float(c0), float(c1), float(c2)
+        except (TypeError, ValueError):
+            cmd = check_command(command, self.config)  # its error message
+        lim = self._lim
+        if not (abs(cmd[0]) <= lim.max_vx + 1e-12 and abs(cmd[1]) <= lim.max_vy + 1e-12
+                and abs(cmd[2]) <= lim.max_wz + 1e-12):  # also False for NaN
+            cmd = check_command(command, self.config)
         self._step(cmd)
 
     def _step(self, cmd: tuple[float, float, float]) -> None:
         d = self.data
         st = self.state
         qw, qx, qy, qz = self._quat.tolist()
-        st.roll = roll = math.atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
+        st.roll = roll = atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy))
         sp = 2.0 * (qw * qy - qz * qx)
-        st.pitch = pitch = math.asin(1.0 if sp > 1.0 else (-1.0 if sp < -1.0 else sp))
+        st.pitch = pitch = asin(1.0 if sp > 1.0 else (-1.0 if sp < -1.0 else sp))
         if roll != roll or pitch != pitch:
             raise QuadgslError(f"simulation diverged at t={self.t:.3f} s: NaN in the trunk orientation")
-        q = self.controller.step(self.t, st, cmd)
-        d.ctrl[self._act] = q
-        m, step = self.model, self._mj_step
-        t_expect = d.time + 0.5 * self.dt
+        self._ctrl[self._act] = self.controller.step(self.t, st, cmd)
+        m, step, dt = self.model, self._mj_step, self.dt
+        t_expect = d.time + 0.5 * dt
         for _ in range(self.substeps):
             step(m, d)
         if d.time < t_expect:  # MuJoCo resets the state (and its clock) on a bad qpos/qvel/qacc
             self._diverged("the simulation reset itself")
-        self.steps += 1
-        self.t = self.t0 + self.steps * self.dt  # no drift from summing dt
-        # log (a handful of small numpy ops: the hot loop's budget is a few tens of µs)
-        x, y, z = d.xpos[self._body].tolist()
+        self.steps = n = self.steps + 1
+        self.t = t = self.t0 + n * dt  # no drift from summing dt
+        # log (pure-Python scalars from cached views: no numpy temporaries in the hot loop)
+        x, y, z = self._xpos_trunk.tolist()
         vx, vy, _ = st.velocity.tolist()
-        wz = float(st.gyro[2])
+        wz = st.gyro[2].item()
         if self._log_power_slip:
-            power = float(np.dot(np.abs(d.actuator_force[self._act]), np.abs(d.qvel[self._dof])))
-            feet = d.site_xpos[self._feet].tolist()
-            contact = d.sensordata[self._touch].tolist()
+            power = sum(map(abs, map(mul, self._read_force(), self._read_dof_vel())))  # Σ|τ·ω|
+            feet, contact = self._read_feet(), self._read_touch()
             prev, cprev = self._feet_prev, self._contact_prev
             tot, nb = 0.0, 0
             for j in range(4):
                 if contact[j] > 0.0 and cprev[j] > 0.0:
                     fx, fy, _ = feet[j]
                     px, py, _ = prev[j]
-                    tot += math.hypot(fx - px, fy - py)
+                    tot += hypot(fx - px, fy - py)
                     nb += 1
-            slip = tot / (nb * self.dt) if nb else math.nan
+            slip = tot / (nb * dt) if nb else nan
             self._feet_prev, self._contact_prev = feet, contact
         else:
-            power = slip = math.nan
-        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-        self.log.row()[:] = (self.t, x, y, z, yaw, roll, pitch, vx, vy, wz, power, slip)
-        if self.steps % self.params.check_every == 0:
+            power = slip = nan
+        yaw = atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        self.log.row()[:] = (t, x, y, z, yaw, roll, pitch, vx, vy, wz, power, slip)
+        if n % self.params.check_every == 0:
             self.check()
 
     def check(self) -> None:
         """Divergence and fall checks (called every ``check_every`` periods by :meth:`step`)."""
         d = self.data
-        if not np.all(np.isfinite(d.qpos)) or not np.all(np.isfinite(d.qvel)):
+        if not (all(map(isfinite, d.qpos.tolist())) and all(map(isfinite, d.qvel.tolist()))):
             raise QuadgslError(f"simulation diverged at t={self.t:.3f} s: NaN/inf in the state")
         if self._warnings() > self._warn0:
             self._diverged("MuJoCo warning counters rose")
-        pos = d.xpos[self._body]
+        px, py, pz = self._xpos_trunk.tolist()
         zz = d.xmat[self._body][8]
-        ground = float(self.world.terrain.ground_height(pos[0], pos[1]))
-        if pos[2] - ground < self.params.fall_height or zz < self._cos_fall:
+        fall_h = self.params.fall_height
+        # the exact ground height below the trunk (~50 µs on a heightfield) only when the trunk is
+        # low enough for it to matter: never below the terrain's highest point + fall_height
+        terrain = self.world.terrain
+        if self._ground_top_of[0] is not terrain:
+            self._ground_top_of = (terrain, _ground_upper_bound(terrain))
+        top = self._ground_top_of[1]
+        if top is None or pz - top < fall_h:
+            if pz - float(terrain.ground_height(px, py)) < fall_h:
+                self.fallen = True
+        if zz < self._cos_fall:
             self.fallen = True
 
     def _diverged(self, what: str) -> None:
@@ -235,6 +262,22 @@ def mujoco_warning_name(i: int) -> str:
         return mujoco.mjtWarning(i).name
     except ValueError:  # pragma: no cover
         return f"warning {i}"
+
+
+def _reader(arr: np.ndarray, idx):
+    """A function returning ``arr[idx].tolist()``: the bound ``tolist`` of a cached view when
+    ``idx`` is a slice (``arr`` must be a fixed MjData buffer), else a fancy-index copy per call."""
+    if isinstance(idx, slice):
+        return arr[idx].tolist
+    return lambda: arr[idx].tolist()
+
+
+def _ground_upper_bound(terrain) -> float | None:
+    """Highest ground point (m) of a terrain without boxes or meshes (0 when flat); None otherwise
+    (the fall check then always evaluates the exact ground height)."""
+    if len(terrain.boxes) or len(terrain.meshes):
+        return None
+    return float(terrain.heights().max()) if terrain.is_rough else 0.0
 
 
 def _as_slice(idx: np.ndarray):
