@@ -6,6 +6,7 @@ in the same run and on the same compiled model, times bare ``mujoco.mj_step`` wi
 core; wall time alongside) and the ratio full/bare (goal >= 0.6; target full >= 50x real time).
 
     python benchmarks/bench_fullstack.py --seconds 20 --json
+    python benchmarks/bench_fullstack.py --seconds 20 --timestep 0.002,0.0025 --json   # other steps too
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 def full_stack_speed(world, seconds: float, command=(0.2, 0.0, 0.0)) -> dict:
     from quadgsl.sim.walk import Walker
 
-    walker = Walker(world, log_capacity=int(seconds * 100) + 10)
+    walker = Walker(world, log_capacity=int(seconds * 100) + 10)  # 100 Hz control
     n = int(round(seconds / walker.dt))
     t0, c0 = time.perf_counter(), time.process_time()
     for _ in range(n):
@@ -32,38 +33,59 @@ def full_stack_speed(world, seconds: float, command=(0.2, 0.0, 0.0)) -> dict:
             "fell": walker.fallen}
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per measurement")
-    ap.add_argument("--json", action="store_true", help="print one JSON object as the last line")
-    args = ap.parse_args(argv)
+def measure(kind: str, seconds: float, timestep: float | None) -> dict:
+    """Full stack and bare mj_step on the 10 x 10 m ``kind`` map at ``timestep`` (None: default)."""
     from bench_physics import bare_step_speed
 
-    from quadgsl.io import print_json
     from quadgsl.robot.world import build_world
     from quadgsl.terrain.spec import TerrainSpec
 
+    spec = TerrainSpec(size=(10.0, 10.0), kind=kind, seed=0)
+    world = build_world(spec, start=(2.0, 5.0, 0.0), timestep=timestep)
+    full = full_stack_speed(world, seconds)
+    world.reset((2.0, 5.0, 0.0))
+    bare = bare_step_speed(world, seconds)
+    return {
+        "timestep": world.timestep,
+        "full_realtime_factor": full["cpu_realtime_factor"],
+        "full_realtime_factor_wall": full["realtime_factor"],
+        "bare_realtime_factor": bare["cpu_realtime_factor"],
+        "bare_realtime_factor_wall": bare["realtime_factor"],
+        "ratio": full["cpu_realtime_factor"] / bare["cpu_realtime_factor"],
+        "fell": full["fell"],
+    }
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per measurement")
+    ap.add_argument("--timestep", default="",
+                    help="comma-separated extra physics steps (s) to measure too, e.g. 0.002,0.005; the "
+                         "default step (ArenaParams.timestep) is always measured first")
+    ap.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    args = ap.parse_args(argv)
     import os
 
-    out = {"load_average_start": os.getloadavg()[0]}
-    for kind in ("flat", "rough"):
-        spec = TerrainSpec(size=(10.0, 10.0), kind=kind, seed=0)
-        world = build_world(spec, start=(2.0, 5.0, 0.0))
-        full = full_stack_speed(world, args.seconds)
-        world.reset((2.0, 5.0, 0.0))
-        bare = bare_step_speed(world, args.seconds)
-        out[kind] = {
-            "full_realtime_factor": full["cpu_realtime_factor"],
-            "full_realtime_factor_wall": full["realtime_factor"],
-            "bare_realtime_factor": bare["cpu_realtime_factor"],
-            "bare_realtime_factor_wall": bare["realtime_factor"],
-            "ratio": full["cpu_realtime_factor"] / bare["cpu_realtime_factor"],
-            "fell": full["fell"],
-        }
-        r = out[kind]
-        print(f"{kind:5s}: full stack {r['full_realtime_factor']:.1f}x real time (wall {r['full_realtime_factor_wall']:.1f}x), "
-              f"bare mj_step {r['bare_realtime_factor']:.1f}x (wall {r['bare_realtime_factor_wall']:.1f}x), "
-              f"ratio {r['ratio']:.2f}")
+    from quadgsl import QuadgslError
+    from quadgsl.io import print_json
+    from quadgsl.robot.world import ArenaParams, check_timestep
+
+    try:
+        extra = [check_timestep(v) for v in args.timestep.split(",") if v.strip()]
+    except QuadgslError as exc:
+        ap.error(str(exc))
+    default = ArenaParams().timestep
+    out = {"load_average_start": os.getloadavg()[0], "timestep": default, "other_timesteps": {}}
+    for ts in [None] + [t for t in extra if t != default]:
+        for kind in ("flat", "rough"):
+            r = measure(kind, args.seconds, ts)
+            if ts is None:
+                out[kind] = r
+            else:
+                out["other_timesteps"].setdefault(f"{ts:g}", {})[kind] = r
+            print(f"{kind:5s} dt={r['timestep'] * 1e3:g} ms: full stack {r['full_realtime_factor']:.1f}x real time "
+                  f"(wall {r['full_realtime_factor_wall']:.1f}x), bare mj_step {r['bare_realtime_factor']:.1f}x "
+                  f"(wall {r['bare_realtime_factor_wall']:.1f}x), ratio {r['ratio']:.2f}", flush=True)
     out["load_average_end"] = os.getloadavg()[0]
     if args.json:
         print_json(out)

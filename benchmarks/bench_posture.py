@@ -25,6 +25,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seconds", type=float, default=20.0, help="length of each walk (default 20 s)")
     ap.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
     ap.add_argument("--limit", type=float, default=0.6, help="ratio with/without to reach (default 0.6)")
+    ap.add_argument("--timestep", type=float, default=None, help="physics step (s; default ArenaParams.timestep)")
     ap.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     args = ap.parse_args(argv)
 
@@ -32,7 +33,8 @@ def main(argv: list[str] | None = None) -> int:
     walks = []
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(args.seeds):
-            rows = run_posture(f"{tmp}/s{seed}", seconds=args.seconds, seed=seed, workers=args.workers)["rows"]
+            rows = run_posture(f"{tmp}/s{seed}", seconds=args.seconds, seed=seed, workers=args.workers,
+                               timestep=args.timestep)["rows"]
             for r in rows:
                 walks.append({
                     "seed": seed, "motion": r["motion"],

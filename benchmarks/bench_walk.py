@@ -29,9 +29,9 @@ def _one(job):
     from quadgsl.control.config import ControllerConfig
     from quadgsl.sim.walk import run_walk
 
-    name, terrain, seed, seconds, overrides, body = job
+    name, terrain, seed, seconds, overrides, body, timestep = job
     cfg = ControllerConfig().with_values(overrides)
-    m = run_walk(terrain, COMMANDS[name], seconds, seed, config=cfg, body_control=body).metrics
+    m = run_walk(terrain, COMMANDS[name], seconds, seed, config=cfg, body_control=body, timestep=timestep).metrics
     return name, terrain, seed, m
 
 
@@ -44,6 +44,7 @@ def main(argv=None) -> int:
     ap.add_argument("--commands", default=",".join(COMMANDS), help="comma-separated subset of " + ",".join(COMMANDS))
     ap.add_argument("--no-body-control", action="store_true", help="walk without the body PID")
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", help="controller override")
+    ap.add_argument("--timestep", type=float, default=None, help="physics step (s; default ArenaParams.timestep)")
     ap.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     args = ap.parse_args(argv)
     from quadgsl.io import print_json
@@ -51,7 +52,7 @@ def main(argv=None) -> int:
 
     overrides = parse_overrides(args.set)
     names = [c for c in args.commands.split(",") if c]
-    jobs = [(c, t, s, args.seconds, overrides, not args.no_body_control)
+    jobs = [(c, t, s, args.seconds, overrides, not args.no_body_control, args.timestep)
             for t in args.terrains.split(",") for c in names for s in range(args.seeds)]
     t0 = time.perf_counter()
     from tqdm import tqdm
@@ -65,7 +66,7 @@ def main(argv=None) -> int:
         rows.append({"command": name, "terrain": terrain, "seed": seed, "speed_ratio": m["speed_ratio"],
                      "achieved": m["achieved"], "fell": m["fell"], "tilt_rms_deg": m["tilt_rms_deg"],
                      "mech_power_w": m["mech_power_w"], "cost_of_transport": m["cost_of_transport"],
-                     "foot_slip": m["foot_slip"], "pass": ok})
+                     "foot_slip": m["foot_slip"], "physics_dt": m["physics_dt"], "pass": ok})
     summary = {}
     print(f"{'command':9s} {'terrain':6s} {'speed ratio (min..max)':24s} falls  pass")
     for terrain in args.terrains.split(","):
@@ -86,7 +87,8 @@ def main(argv=None) -> int:
     if args.json:
         print_json({"passed": total, "runs": len(rows), "wall_s": wall, "sim_s": sim,
                     "summary": summary, "rows": rows, "overrides": overrides,
-                    "body_control": not args.no_body_control})
+                    "body_control": not args.no_body_control,
+                    "physics_dt": rows[0]["physics_dt"] if rows else None})
     return 0
 
 

@@ -209,3 +209,14 @@ def test_fall_check_uses_the_ground_height_below_the_trunk(with_box):
         mujoco.mj_kinematics(world.model, d)
         walker.check()
         assert walker.fallen is fallen, (height, ground)
+
+
+def test_walker_substeps_follow_the_physics_step_and_reject_a_non_divisor():
+    walker = Walker(build_world(timestep=0.005))
+    assert walker.substeps == 2
+    for _ in range(100):
+        walker.step((0.1, 0.0, 0.0))
+    assert walker.t == pytest.approx(1.0) and walker.world.data.time == pytest.approx(1.0)
+    assert not walker.fallen
+    with pytest.raises(QuadgslError, match="whole multiple"):
+        Walker(build_world(timestep=0.004))  # 10 ms control period / 4 ms

@@ -145,3 +145,35 @@ def test_replace_terrain_swaps_the_bumps_without_recompiling():
         w.replace_terrain(a.with_values(seed=3, bump_height=0.06))
     with pytest.raises(QuadgslError, match="layout"):
         w.replace_terrain(TerrainSpec(size=(4, 3), kind="rough"))
+
+
+def test_physics_step_is_one_argument_away_and_validated():
+    from quadgsl.robot.world import ArenaParams
+
+    assert build_world().timestep == ArenaParams().timestep
+    for ts in (0.0025, 0.005):
+        w = build_world(timestep=ts)
+        assert w.model.opt.timestep == ts
+        assert w.model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    # ArenaParams.timestep reaches the model too (the robot file's own <option> must not win)
+    assert build_world(arena=ArenaParams(timestep=0.005)).timestep == 0.005
+    for bad in (0.0, -0.002, float("nan"), 0.05, "fast"):
+        with pytest.raises(QuadgslError, match="timestep"):
+            build_world(timestep=bad)
+
+
+@pytest.mark.parametrize("timestep", [0.0025, 0.005])
+def test_larger_physics_steps_stay_stable_under_noisy_controls(timestep):
+    """The Menagerie-style check (tests/test_model.py) on the rough world with boxes at the other
+    evaluated physics steps: finite state, no MuJoCo warning."""
+    from test_model import _step_noisy
+
+    rough = TerrainSpec(kind="rough", bump_height=0.05, seed=3).with_random_boxes(
+        10, np.random.default_rng(0), keep_clear=(3, 3, 0.5))
+    m = build_world(rough, timestep=timestep).model
+    d = mujoco.MjData(m)
+    mujoco.mj_resetData(m, d)
+    d.qpos[2] = 0.25
+    mujoco.mj_forward(m, d)
+    warnings, finite = _step_noisy(m, d, 4.0, np.random.default_rng(0))
+    assert finite and sum(warnings) == 0, warnings

@@ -97,13 +97,12 @@ class BodyPID:
         a = self.alpha
         self.f_roll += a * (roll - self.f_roll)
         self.f_pitch += a * (pitch - self.f_pitch)
-        self.u_roll, self.i_roll = self._axis(self.f_roll - roll_target, roll_rate, self.i_roll,
-                                              self.cfg.roll_scale)
-        self.u_pitch, self.i_pitch = self._axis(self.f_pitch - pitch_target, pitch_rate, self.i_pitch,
-                                                self.pitch_gain_scale(forward_command))
         c = self.cfg
+        w = self.still_weight(forward_command)  # once: pitch_gain_scale and the repetitive term
+        p_scale = c.pitch_scale + w * (c.pitch_scale_still - c.pitch_scale) if w > 0.0 else c.pitch_scale
+        self.u_roll, self.i_roll = self._axis(self.f_roll - roll_target, roll_rate, self.i_roll, c.roll_scale)
+        self.u_pitch, self.i_pitch = self._axis(self.f_pitch - pitch_target, pitch_rate, self.i_pitch, p_scale)
         if gait_phase is not None and c.repetitive_gain > 0.0:
-            w = self.still_weight(forward_command)
             if w > 0.0:
                 n = c.repetitive_bins
                 k = int(gait_phase * n) % n

@@ -163,7 +163,16 @@ class Controller:
         ``t`` (s), estimated ``state`` and body-frame command ``(vx, vy, wz)``."""
         (period, duty, swing_frac, t_st, h_sw, depth, Lmax, lim_td, kv, clip_fb, a, speed_ki, speed_lims,
          hfrac) = self._k
-        self._slew(command)
+        # slew-rate limit of the command in force (_slew, inlined)
+        cmd = self.cmd
+        s0, s1, s2 = self._slew_steps
+        c0, c1, c2 = command
+        e = c0 - cmd[0]
+        cmd[0] += s0 if e > s0 else (-s0 if e < -s0 else e)
+        e = c1 - cmd[1]
+        cmd[1] += s1 if e > s1 else (-s1 if e < -s1 else e)
+        e = c2 - cmd[2]
+        cmd[2] += s2 if e > s2 else (-s2 if e < -s2 else e)
         # velocity estimate, low-passed
         mvx, mvy, _ = state.velocity.tolist()
         g0, g1, g2 = state.gyro.tolist()
@@ -171,7 +180,6 @@ class Controller:
         vf[0] += a * (mvx - vf[0])
         vf[1] += a * (mvy - vf[1])
         vf[2] += a * (g2 - vf[2])
-        cmd = self.cmd
         vx, vy, wz = cmd
         # integral speed correction against slip (added to the stance speed)
         si = self.speed_i

@@ -8,7 +8,8 @@ z = 0. Names inside the compiled model carry the attachment prefix ``quadgsl_ser
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import numpy as np
@@ -44,6 +45,21 @@ class ArenaParams:
     render_stacks: int = 8
     #: Ground checker tile (m).
     checker_tile: float = 0.5
+
+
+#: Largest physics step accepted (s): beyond it the position servos are not simulated reliably.
+MAX_TIMESTEP = 0.01
+
+
+def check_timestep(timestep) -> float:
+    """The physics step as a float in (0, MAX_TIMESTEP] s; QuadgslError naming the value if not."""
+    try:
+        ts = float(timestep)
+    except (TypeError, ValueError):
+        raise QuadgslError(f"timestep must be a number of seconds, got {timestep!r}") from None
+    if not (math.isfinite(ts) and 0.0 < ts <= MAX_TIMESTEP):
+        raise QuadgslError(f"timestep={timestep!r} s is outside (0, {MAX_TIMESTEP}] s")
+    return ts
 
 
 #: Geoms of the world collide with the robot's (robot: contype 0 / conaffinity 1; world: 1 / 0), so
@@ -318,14 +334,25 @@ def build_world(
     start: Sequence[float] | None = None,
     params: RobotParams = DEFAULT_PARAMS,
     arena: ArenaParams = ArenaParams(),
+    timestep: float | None = None,
 ) -> World:
     """Compose and compile a world: ``terrain`` (default: a flat 6 × 6 m map) with the robot attached
-    by a free joint, reset to stand at ``start = (x, y, yaw)`` (default: the map centre)."""
+    by a free joint, reset to stand at ``start = (x, y, yaw)`` (default: the map centre).
+    ``timestep`` (s) overrides ``arena.timestep`` (the physics step; the walker's control period
+    must be a whole multiple of it)."""
     import mujoco
 
     terrain = TerrainSpec() if terrain is None else terrain
+    if timestep is not None:
+        arena = replace(arena, timestep=check_timestep(timestep))
+    else:
+        check_timestep(arena.timestep)
     root = build_arena(terrain, arena)
     robot = robot_mjcf(params)
+    # attaching merges the robot file's <option> into the arena's, the robot's values winning:
+    # make them the arena's so that ArenaParams / ``timestep`` decide
+    robot.option.timestep = arena.timestep
+    robot.option.integrator = arena.integrator
     root.attach(robot).add("freejoint", name="root")
     xml = root.to_xml_string()
     try:

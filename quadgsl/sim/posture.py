@@ -28,23 +28,24 @@ MOTIONS: dict[str, tuple[float, float, float]] = {
 }
 
 
-def _one(job: tuple[str, bool, str, float, int, dict]) -> tuple[str, bool, dict, dict]:
+def _one(job: tuple[str, bool, str, float, int, dict, float | None]) -> tuple[str, bool, dict, dict]:
     from quadgsl.control.config import ControllerConfig
     from quadgsl.sim.walk import run_walk
 
-    motion, body, terrain, seconds, seed, overrides = job
+    motion, body, terrain, seconds, seed, overrides, timestep = job
     cfg = ControllerConfig().with_values(overrides)
-    res = run_walk(terrain, MOTIONS[motion], seconds, seed, config=cfg, body_control=body)
+    res = run_walk(terrain, MOTIONS[motion], seconds, seed, config=cfg, body_control=body, timestep=timestep)
     logs = {k: res.logs[k] for k in ("t", "roll", "pitch")}
     return motion, body, res.metrics, logs
 
 
 def run_posture(out: str | Path, seconds: float = 15.0, seed: int = 0, config=None,
-                terrain: str = "rough", workers: int = 1, progress: bool = False) -> dict[str, Any]:
+                terrain: str = "rough", workers: int = 1, progress: bool = False,
+                timestep: float | None = None) -> dict[str, Any]:
     """Run the 12 walks and write ``posture.png``, ``posture.csv``, ``posture.json`` into ``out``.
     Returns ``{"png", "csv", "json", "rows"}``; each row has ``motion``, ``roll_rms_deg_on/off``,
     ``pitch_rms_deg_on/off``, ``tilt_rms_deg_on/off``, ``tilt_ratio`` (on/off) and ``fell_on/off``.
-    RMS values exclude the walks' 2 s start-up."""
+    RMS values exclude the walks' 2 s start-up. ``timestep``: physics step (s; None = the default)."""
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise QuadgslError(f"--out {out} exists and is not a folder")
@@ -54,7 +55,7 @@ def run_posture(out: str | Path, seconds: float = 15.0, seed: int = 0, config=No
     if config is not None:
         defaults = type(config)().to_dict()
         overrides = {k: v for k, v in config.to_dict().items() if v != defaults[k]}
-    jobs = [(m, b, terrain, float(seconds), int(seed), overrides) for m in MOTIONS for b in (True, False)]
+    jobs = [(m, b, terrain, float(seconds), int(seed), overrides, timestep) for m in MOTIONS for b in (True, False)]
     bar = None
     if progress:
         from tqdm import tqdm

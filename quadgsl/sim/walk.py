@@ -82,9 +82,13 @@ class _Log:
         self.buf = np.empty((max(16, capacity), len(LOG_FIELDS)))
         self.n = 0
 
+    def grow(self) -> None:
+        """Double the capacity."""
+        self.buf = np.concatenate([self.buf, np.empty_like(self.buf)])
+
     def row(self) -> np.ndarray:
         if self.n == len(self.buf):
-            self.buf = np.concatenate([self.buf, np.empty_like(self.buf)])
+            self.grow()
         r = self.buf[self.n]
         self.n += 1
         return r
@@ -216,7 +220,11 @@ class Walker:
         else:
             power = slip = nan
         yaw = atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-        self.log.row()[:] = (t, x, y, z, yaw, roll, pitch, vx, vy, wz, power, slip)
+        log = self.log
+        if log.n == len(log.buf):
+            log.grow()
+        log.buf[log.n] = (t, x, y, z, yaw, roll, pitch, vx, vy, wz, power, slip)
+        log.n += 1
         if n % self.params.check_every == 0:
             self.check()
 
@@ -433,13 +441,15 @@ def run_walk(
     params: WalkParams = WalkParams(),
     progress: bool = False,
     stop_on_fall: bool = True,
+    timestep: float | None = None,
 ) -> WalkResult:
     """Walk for ``seconds`` of simulated time with the constant trunk-frame ``command (vx, vy, wz)``
     on ``terrain`` (``"flat"``, ``"rough"`` or a TerrainSpec); ``seed`` draws the rough bumps and
     the start jitter (same seed → same result). ``config``: controller parameters
     (``ControllerConfig().with_values({...})``); ``body_control=False`` disables the body PID;
-    ``video``: an .mp4 path. Stops early when the robot falls (``stop_on_fall``). Raises
-    QuadgslError for bad input or a diverged simulation."""
+    ``video``: an .mp4 path. Stops early when the robot falls (``stop_on_fall``). ``timestep``:
+    the physics step (s; default ``ArenaParams.timestep``), the control period a whole multiple of
+    it. Raises QuadgslError for bad input or a diverged simulation."""
     from quadgsl.robot.world import build_world
 
     wall0 = time.perf_counter()
@@ -453,7 +463,7 @@ def run_walk(
     rng = np.random.default_rng(int(seed))
     spec = make_terrain(terrain, cmd, seconds, int(seed), params)
     pose = _start_pose(spec, cmd, seconds, rng, params)
-    world = build_world(spec, start=pose)
+    world = build_world(spec, start=pose, timestep=timestep)
     n = int(round(seconds / config.dt))
     walker = Walker(world, config, body_control=body_control, params=params, log_capacity=n + 1)
     recorder = None
