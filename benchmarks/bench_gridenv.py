@@ -1,13 +1,19 @@
-"""Grid-environment throughput: batched env steps/s (with and without building the observation
-windows) beside the Gymnasium single-env wrapper's steps/s, measured in the same run.
+"""Grid-environment throughput: batched env steps/s state-only (no observation windows), with the
+windows in the default dtype (float16) and, as a same-run reference, with float32 windows, beside
+the Gymnasium single-env wrapper's steps/s, all measured in the same run (with the 1-min load).
 
     python benchmarks/bench_gridenv.py --scenario empty15 --envs 1024 --steps 200
+
+The three batched modes are interleaved over ``--repeats`` rounds and the best round of each is
+reported (the machine is shared, so the best round is the least disturbed one); the ratios
+with-windows / state-only are load-robust.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 
 import numpy as np
@@ -17,7 +23,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scenario", default="empty15", help="scenario name/path or synthetic:KIND")
     ap.add_argument("--envs", type=int, default=1024, help="batched environments")
-    ap.add_argument("--steps", type=int, default=200, help="batched steps to time")
+    ap.add_argument("--steps", type=int, default=200, help="batched steps to time per mode and round")
+    ap.add_argument("--repeats", type=int, default=3, help="interleaved rounds (best round reported)")
     ap.add_argument("--gym-steps", type=int, default=5000, help="single-env wrapper steps to time")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
@@ -25,25 +32,36 @@ def main() -> None:
     from quadgsl.search.env import GridEnv
     from quadgsl.search.gym_env import GasSearchEnv
     from quadgsl.search.maps import load_maps
+    from quadgsl.search.obs import ObsConfig
 
     maps = load_maps(args.scenario)
     rng = np.random.default_rng(args.seed)
-    env = GridEnv([maps], args.envs, np.random.default_rng(args.seed))
-    env.reset()
+    envs = {dt: GridEnv([maps], args.envs, np.random.default_rng(args.seed), obs_config=ObsConfig(dtype=dt))
+            for dt in ("float16", "float32")}
+    for env in envs.values():
+        env.reset()
+
     # random headings among the free ones, so that episodes run long (as a trained policy's do)
-    def valid_random():
+    def valid_random(env):
         ok = env.valid_actions()
         score = rng.random(ok.shape) + ok
         return score.argmax(axis=1)
 
-    res = {"scenario": maps.name, "envs": args.envs}
-    for observe in (False, True):
-        acts = [valid_random() for _ in range(10)]
-        t = time.perf_counter()
-        for i in range(args.steps):
-            env.step(acts[i % 10], observe=observe)
-        dt = time.perf_counter() - t
-        res["batched_steps_per_s_with_obs" if observe else "batched_steps_per_s_no_obs"] = args.envs * args.steps / dt
+    modes = {"batched_steps_per_s_no_obs": ("float16", False),
+             "batched_steps_per_s_with_obs": ("float16", True),
+             "batched_steps_per_s_with_obs_float32": ("float32", True)}
+    best = dict.fromkeys(modes, 0.0)
+    load0 = os.getloadavg()[0]
+    for _ in range(args.repeats):
+        for key, (dt, observe) in modes.items():
+            env = envs[dt]
+            acts = [valid_random(env) for _ in range(10)]
+            t = time.perf_counter()
+            for i in range(args.steps):
+                env.step(acts[i % 10], observe=observe)
+            best[key] = max(best[key], args.envs * args.steps / (time.perf_counter() - t))
+    res = {"scenario": maps.name, "envs": args.envs, "steps": args.steps, "repeats": args.repeats,
+           "obs_dtype": ObsConfig().dtype, **best}
     genv = GasSearchEnv([maps])
     genv.reset(seed=args.seed)
     grng = np.random.default_rng(args.seed)
@@ -53,8 +71,13 @@ def main() -> None:
         if term or trunc:
             genv.reset()
     res["gym_steps_per_s"] = args.gym_steps / (time.perf_counter() - t)
+    res["ratio_with_obs_to_no_obs"] = res["batched_steps_per_s_with_obs"] / res["batched_steps_per_s_no_obs"]
+    res["ratio_with_obs_float32_to_no_obs"] = (res["batched_steps_per_s_with_obs_float32"]
+                                               / res["batched_steps_per_s_no_obs"])
     res["ratio_batched_with_obs_to_gym"] = res["batched_steps_per_s_with_obs"] / res["gym_steps_per_s"]
-    print(json.dumps({k: (round(v, 1) if isinstance(v, float) else v) for k, v in res.items()}))
+    res["load_1min_start"], res["load_1min_end"] = load0, os.getloadavg()[0]
+    print(json.dumps({k: (round(v, 3 if "ratio" in k or "load" in k else 1) if isinstance(v, float) else v)
+                      for k, v in res.items()}))
 
 
 if __name__ == "__main__":

@@ -38,13 +38,15 @@ def test_builder_equals_env_observation(field):
 
 
 def test_newest_measurement_wins_and_extra_samples_do_not_count_as_visits():
-    b = ObservationBuilder(np.zeros((4, 4), dtype=bool), 0.5, ObsConfig(window=3))
+    cfg = ObsConfig(window=3)
+    b = ObservationBuilder(np.zeros((4, 4), dtype=bool), 0.5, cfg)
     b.add((0.75, 0.75), 1.0, 5.0, (1.0, 0.0))
     b.add((0.80, 0.70), 2.0, 1.0, (0.0, 1.0), visit=False)
     obs = b.build((0.75, 0.75))
-    assert obs[2, 1, 1] == pytest.approx(np.log1p(1.0))
+    assert obs.dtype == np.float32  # the network's input type; values rounded to cfg.dtype
+    assert obs[2, 1, 1] == cfg.quantize(np.log1p(1.0)) == pytest.approx(np.log1p(1.0), rel=1e-3)
     assert obs[3, 1, 1] == 0.0 and obs[4, 1, 1] == 1.0
-    assert obs[0, 1, 1] == pytest.approx(0.1)  # one visit, cap 10
+    assert obs[0, 1, 1] == cfg.quantize(0.1) == pytest.approx(0.1, rel=1e-3)  # one visit, cap 10
     far = b.build((0.25, 0.25))  # corner: the window reaches outside the map → obstacles
     assert far[1, 0, :].tolist() == [1, 1, 1] and far[1, 1, 1] == 0
 

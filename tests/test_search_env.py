@@ -87,11 +87,13 @@ def test_random_rollouts_respect_episode_rules(boxes):
         assert (rew[blocked] == cfg.collision).all()
         assert (rew[~blocked & near] > 0).all() and (rew[~blocked & ~near] < 0).all()
         # centre of the window: visited, and holds the newest measurement
-        c = ObsConfig(window=15).radius
+        oc = ObsConfig(window=15)
+        c = oc.radius
         live = ~(term | trunc)
         assert (obs[live, CH_VISITS, c, c] > 0).all()
-        np.testing.assert_allclose(obs[live, CH_CONC, c, c], np.log1p(env.last_conc[live]), rtol=1e-6)
-        np.testing.assert_allclose(obs[live, CH_WIND_X, c, c], env.last_wind[live, 0], rtol=1e-6)
+        # the newest measurement, rounded to the observation dtype
+        np.testing.assert_array_equal(obs[live, CH_CONC, c, c], oc.quantize(np.log1p(env.last_conc[live])))
+        np.testing.assert_array_equal(obs[live, CH_WIND_X, c, c], oc.quantize(env.last_wind[live, 0]))
         assert set(np.unique(obs[:, CH_OBSTACLE])) <= {0.0, 1.0}
 
 
@@ -136,3 +138,26 @@ def test_gymnasium_wrapper_passes_env_checker(boxes):
     o1, _ = env.reset(seed=5)
     o2, _ = env.reset(seed=5)
     assert np.array_equal(o1, o2)
+
+
+def test_float16_windows_are_the_float32_windows_rounded(boxes):
+    """The default float16 observation holds exactly the float32 values rounded (same episodes)."""
+    from quadgsl import QuadgslError
+    from quadgsl.search.gym_env import GasSearchEnv
+
+    envs = [GridEnv([boxes], 16, np.random.default_rng(7), EnvConfig(max_steps=30), ObsConfig(window=15, dtype=d))
+            for d in ("float16", "float32")]
+    obs = [e.reset() for e in envs]
+    rng = np.random.default_rng(8)
+    for _ in range(80):
+        assert obs[0].dtype == np.float16 and obs[1].dtype == np.float32
+        np.testing.assert_array_equal(obs[0], obs[1].astype(np.float16))
+        a = rng.integers(0, 8, 16)
+        obs = [e.step(a)[0] for e in envs]
+    assert ObsConfig.from_dict(ObsConfig(dtype="float32").to_dict()).dtype == "float32"
+    assert ObsConfig.from_dict({"window": 15}).dtype == "float16"  # checkpoints from before the field
+    with pytest.raises(QuadgslError, match="dtype"):
+        ObsConfig(dtype="int8")
+    genv = GasSearchEnv([boxes], obs_config=ObsConfig(window=11))
+    o, _ = genv.reset(seed=1)
+    assert o.dtype == genv.observation_space.dtype == np.float16

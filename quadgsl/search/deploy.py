@@ -57,7 +57,12 @@ class ObservationBuilder:
         return free_headings(self.occupancy, self.cell_of(position))
 
     def build(self, position) -> np.ndarray:
-        """The ``(5, N, N)`` float32 window centred on the cell of ``position``."""
+        """The ``(5, N, N)`` float32 window centred on the cell of ``position``, its values rounded
+        to ``obs_cfg.dtype`` as the grid environment stores them."""
+        obs = self._build(position)
+        return obs if self.cfg.np_dtype == np.float32 else self.cfg.quantize(obs)
+
+    def _build(self, position) -> np.ndarray:
         cfg = self.cfg
         N, r = cfg.window, cfg.radius
         cy, cx = self.cell_of(position)

@@ -358,7 +358,7 @@ def train(
         valid = env.valid_actions() if cfg.mask_invalid else np.ones((B, 8), dtype=bool)
         valid |= ~valid.any(axis=1, keepdims=True)
         with torch.no_grad():
-            qv = q(torch.from_numpy(obs)).numpy()
+            qv = q(torch.from_numpy(obs).float()).numpy()
         greedy = np.where(valid, qv, -np.inf).argmax(axis=1)
         explore = rng.random(B) < eps
         random_valid = (rng.random((B, 8)) + valid).argmax(axis=1)  # uniform among the free headings

@@ -16,6 +16,11 @@ truncation after ``max_steps``. Reward per step: ``step`` + ``revisit · min(P �
 (instead of the others) on a collision. Finished environments reset in the same call
 (``autoreset``): the returned observation is then the first one of the new episode and ``info``
 holds the finished episode's figures.
+
+Observation windows (``obs.py``, ``ObsConfig.dtype``, float16 by default) are cut from per-env
+padded channel planes ``(B, 5, S+2r, S+2r)`` (``r = N // 2``, padding = outside the map) that
+change only where a measurement lands (the robot's cell) and at a reset; a step copies each env's
+window out of its planes (one fancy-indexing gather).
 """
 
 from __future__ import annotations
@@ -106,8 +111,13 @@ class MapStack:
         from quadgsl.search.maps import transform_grid
 
         self.occ_tf = np.stack([np.stack([transform_grid(o, k) for k in range(8)]) for o in self.occ])
-        self.obstacle_tpl = np.ones((M, 8, s + 2 * r, s + 2 * r), dtype=np.float32)
+        self.obstacle_tpl = np.ones((M, 8, s + 2 * r, s + 2 * r), dtype=obs.np_dtype)
         self.obstacle_tpl[:, :, r : r + s, r : r + s] = self.occ_tf
+        # transformed flat cell iy·S + ix → original flat cell, per transform (8, S·S)
+        iy, ix = np.divmod(np.arange(s * s), s)
+        u = np.stack([ix, iy], axis=1) * 2 - (s - 1)  # doubled (x, y) offsets from the centre
+        back = (np.einsum("kji,nj->kni", DIHEDRAL, u) + (s - 1)) // 2  # M^T u
+        self.orig_flat = back[..., 1] * s + back[..., 0]
 
     def frame(self, m: np.ndarray, t_field: np.ndarray) -> np.ndarray:
         """Frame index per env for field times ``t_field (B,)`` s, looping past the end."""
@@ -145,7 +155,7 @@ class GridEnv:
             [cell / config.speed * (math.sqrt(2) if dx and dy else 1.0) for dx, dy in HEADING_STEPS]
         )
         self.move_len = np.array([math.sqrt(2) if dx and dy else 1.0 for dx, dy in HEADING_STEPS])
-        self.planes = np.zeros((B, N_CHANNELS, s + 2 * r, s + 2 * r), dtype=np.float32)
+        self.planes = np.zeros((B, N_CHANNELS, s + 2 * r, s + 2 * r), dtype=obs_config.np_dtype)
         self.count = np.zeros((B, s, s), dtype=np.int16)
         self.map_id = np.zeros(B, dtype=np.int64)
         self.tf = np.zeros(B, dtype=np.int64)
@@ -160,7 +170,9 @@ class GridEnv:
         self.last_conc = np.zeros(B, dtype=np.float32)
         self.last_wind = np.zeros((B, 2), dtype=np.float32)
         self._ar = np.arange(B)
-        self._window_view = sliding_window_view(self.planes, (obs_config.window, obs_config.window), axis=(2, 3))
+        n = obs_config.window
+        self._window_view = sliding_window_view(self.planes, (n, n), axis=(2, 3))
+        self._rot = DIHEDRAL.astype(np.float32)
 
     # ----------------------------------------------------------------------------- state I/O
     STATE_KEYS = ("planes", "count", "map_id", "tf", "pos", "start", "src", "t", "t_start", "steps", "path", "ret",
@@ -192,21 +204,27 @@ class GridEnv:
 
     def _measure(self, idx: np.ndarray) -> None:
         """Sample the fields at the current cells of envs ``idx`` and write the planes."""
+        st = self.stack
         m, tf = self.map_id[idx], self.tf[idx]
-        orig = self._to_original(self.pos[idx], tf)
-        f = self.stack.frame(m, self.t_start[idx] + self.t[idx])
-        c = self.stack.conc[m, f, orig[:, 0], orig[:, 1]]
-        w = self.stack.wind[m, f, orig[:, 0], orig[:, 1]]  # (n, 2) original frame
-        w = np.einsum("nij,nj->ni", DIHEDRAL[tf].astype(np.float32), w)
         iy, ix = self.pos[idx, 0], self.pos[idx, 1]
-        self.count[idx, iy, ix] += 1
+        cell = iy * st.S + ix
+        f = st.frame(m, self.t_start[idx] + self.t[idx])
+        src = (m * st.conc.shape[1] + f) * (st.S * st.S) + st.orig_flat[tf, cell]  # flat (M, T, S, S) index
+        c = st.conc.reshape(-1)[src]
+        w = st.wind.reshape(-1, 2)[src]  # (n, 2) original frame
+        w = np.einsum("nij,nj->ni", self._rot[tf], w)
+        cnt = self.count.reshape(-1)
+        ci = idx * (st.S * st.S) + cell
+        cnt[ci] += 1
         oc = self.obs_cfg
-        py, px = iy + self.r, ix + self.r
-        self.planes[idx, CH_VISITS, py, px] = oc.visits_value(self.count[idx, iy, ix])
-        self.planes[idx, CH_CONC, py, px] = oc.conc_value(c)
+        p = self.planes.shape[-1]
+        pl = self.planes.reshape(-1)
+        at = (idx * N_CHANNELS * p + iy + self.r) * p + ix + self.r  # flat index of channel 0
+        pl[at + CH_VISITS * p * p] = oc.visits_value(cnt[ci])
+        pl[at + CH_CONC * p * p] = oc.conc_value(c)
         wv = oc.wind_value(w)
-        self.planes[idx, CH_WIND_X, py, px] = wv[:, 0]
-        self.planes[idx, CH_WIND_Y, py, px] = wv[:, 1]
+        pl[at + CH_WIND_X * p * p] = wv[:, 0]
+        pl[at + CH_WIND_Y * p * p] = wv[:, 1]
         self.last_conc[idx] = c
         self.last_wind[idx] = w
 
@@ -254,7 +272,7 @@ class GridEnv:
         return self.observe()
 
     def observe(self, idx=None) -> np.ndarray:
-        """Observation windows ``(B, 5, N, N)`` float32 (``(len(idx), ...)`` for a subset)."""
+        """Observation windows ``(B, 5, N, N)`` of ``obs_config.dtype`` (``(len(idx), ...)`` for a subset)."""
         if idx is None:
             return self._window_view[self._ar, :, self.pos[:, 0], self.pos[:, 1]]
         idx = np.asarray(idx, dtype=np.int64)

@@ -1,7 +1,7 @@
 """A Gymnasium single-environment wrapper of the batched grid environment (B = 1).
 
 ``GasSearchEnv(maps, config, obs_config, transforms=True)``: ``observation_space`` a Box
-``(5, N, N)`` float32 (visits/obstacles in [0, 1], log concentration ≥ 0, wind unbounded),
+``(5, N, N)`` of ``obs_config.dtype`` (float16 by default; visits/obstacles in [0, 1], log concentration ≥ 0, wind unbounded),
 ``action_space`` Discrete(8) (heading 0 = east, counter-clockwise). ``reset(seed=...)`` seeds the
 episode sampler; ``info`` carries ``success`` and ``collision``.
 """
@@ -23,12 +23,13 @@ class GasSearchEnv(gym.Env):
         super().__init__()
         self._maps, self._cfg, self._obs_cfg, self._transforms = list(maps), config, obs_config, transforms
         n = obs_config.window
-        low = np.zeros((N_CHANNELS, n, n), dtype=np.float32)
-        high = np.ones((N_CHANNELS, n, n), dtype=np.float32)
+        dt = obs_config.np_dtype
+        low = np.zeros((N_CHANNELS, n, n), dtype=dt)
+        high = np.ones((N_CHANNELS, n, n), dtype=dt)
         high[CH_CONC] = np.inf
         low[[CH_WIND_X, CH_WIND_Y]] = -np.inf
         high[[CH_WIND_X, CH_WIND_Y]] = np.inf
-        self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
+        self.observation_space = gym.spaces.Box(low, high, dtype=dt)
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
         self._env = GridEnv(self._maps, 1, np.random.default_rng(), config, obs_config, transforms, autoreset=False)
 

@@ -11,6 +11,11 @@ Channels (cell values; outside the map or never measured → 0 except the obstac
 The robot is in the centre cell ``(N // 2, N // 2)``; row index grows northwards (``iy``) and
 column eastwards (``ix``), as in the map. Same builder logic in the batched environment
 (``env.GridEnv``) and the deployment builder (``deploy.ObservationBuilder``).
+
+Values are stored in ``ObsConfig.dtype`` (float16 by default: half the bytes to copy per window,
+the precision the replay memory keeps anyway; relative rounding ≤ 2^-11). The environment returns
+windows of that dtype; the deployment builder returns float32 windows holding the same rounded
+values, so the network sees identical inputs in training, evaluation and deployment.
 """
 
 from __future__ import annotations
@@ -23,6 +28,8 @@ from quadgsl import QuadgslError
 
 N_CHANNELS = 5
 CH_VISITS, CH_OBSTACLE, CH_CONC, CH_WIND_X, CH_WIND_Y = range(N_CHANNELS)
+#: the storage dtypes an ObsConfig accepts.
+OBS_DTYPES = ("float16", "float32")
 
 
 @dataclass(frozen=True)
@@ -37,10 +44,14 @@ class ObsConfig:
     conc_scale: float = 1.0
     #: m/s scale of the wind channels: indoor flows are 0.1–1 m/s.
     wind_scale: float = 1.0
+    #: storage dtype of the window values: float16 halves the memory traffic of the batched windows.
+    dtype: str = "float16"
 
     def __post_init__(self):
         if self.window < 3 or self.window % 2 == 0:
             raise QuadgslError(f"observation window must be odd and ≥ 3, got {self.window}")
+        if self.dtype not in OBS_DTYPES:
+            raise QuadgslError(f"observation dtype must be one of {OBS_DTYPES}, got {self.dtype!r}")
 
     @property
     def radius(self) -> int:
@@ -51,7 +62,15 @@ class ObsConfig:
 
     @classmethod
     def from_dict(cls, d: dict) -> "ObsConfig":
-        return cls(**{k: d[k] for k in ("window", "visit_cap", "conc_scale", "wind_scale") if k in d})
+        return cls(**{k: d[k] for k in ("window", "visit_cap", "conc_scale", "wind_scale", "dtype") if k in d})
+
+    @property
+    def np_dtype(self) -> np.dtype:
+        return np.dtype(self.dtype)
+
+    def quantize(self, values) -> np.ndarray:
+        """float32 copy of ``values`` rounded to the storage dtype (what the environment returns)."""
+        return np.asarray(values, dtype=np.float32).astype(self.np_dtype).astype(np.float32)
 
     def visits_value(self, count):
         return np.minimum(count, self.visit_cap).astype(np.float32) / np.float32(self.visit_cap)
