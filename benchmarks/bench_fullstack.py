@@ -33,6 +33,17 @@ def full_stack_speed(world, seconds: float, command=(0.2, 0.0, 0.0)) -> dict:
             "fell": walker.fallen}
 
 
+def parse_timesteps(ap: argparse.ArgumentParser, text: str) -> list[float]:
+    """Comma-separated physics steps (s), each validated by ``check_timestep`` (argparse error)."""
+    from quadgsl import QuadgslError
+    from quadgsl.robot.world import check_timestep
+
+    try:
+        return [check_timestep(v) for v in text.split(",") if v.strip()]
+    except QuadgslError as exc:
+        ap.error(str(exc))
+
+
 def measure(kind: str, seconds: float, timestep: float | None) -> dict:
     """Full stack and bare mj_step on the 10 x 10 m ``kind`` map at ``timestep`` (None: default)."""
     from bench_physics import bare_step_speed
@@ -68,17 +79,17 @@ def main(argv=None) -> int:
 
     from quadgsl import QuadgslError
     from quadgsl.io import print_json
-    from quadgsl.robot.world import ArenaParams, check_timestep
+    from quadgsl.robot.world import ArenaParams
 
-    try:
-        extra = [check_timestep(v) for v in args.timestep.split(",") if v.strip()]
-    except QuadgslError as exc:
-        ap.error(str(exc))
+    extra = parse_timesteps(ap, args.timestep)
     default = ArenaParams().timestep
     out = {"load_average_start": os.getloadavg()[0], "timestep": default, "other_timesteps": {}}
     for ts in [None] + [t for t in extra if t != default]:
         for kind in ("flat", "rough"):
-            r = measure(kind, args.seconds, ts)
+            try:
+                r = measure(kind, args.seconds, ts)
+            except QuadgslError as exc:  # e.g. a step that does not divide the control period
+                ap.error(str(exc))
             if ts is None:
                 out[kind] = r
             else:

@@ -14,8 +14,11 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 COMMANDS = {"forward": (0.2, 0.0, 0.0), "lateral": (0.0, 0.1, 0.0)}
 
@@ -61,18 +64,19 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0, help="rough map seed (default 0)")
     ap.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     args = ap.parse_args(argv)
+    from bench_fullstack import parse_timesteps
+
     from quadgsl import QuadgslError
     from quadgsl.io import print_json
-    from quadgsl.robot.world import check_timestep
 
-    try:
-        steps = [check_timestep(v) for v in args.timestep.split(",") if v.strip()]
-    except QuadgslError as exc:
-        ap.error(str(exc))
+    steps = parse_timesteps(ap, args.timestep)
     rows = []
     for ts in steps:
         for command in COMMANDS:
-            r = one(ts, command, args.seconds, args.seed)
+            try:
+                r = one(ts, command, args.seconds, args.seed)
+            except QuadgslError as exc:  # e.g. a step that does not divide the control period
+                ap.error(str(exc))
             rows.append(r)
             print(f"dt={ts * 1e3:g} ms {command:8s}: penetration max {r['penetration_max_mm']:.2f} mm "
                   f"(p99 {r['penetration_p99_mm']:.2f}), slip {r['foot_slip']:.3f} m/s, speed ratio "

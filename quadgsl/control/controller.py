@@ -85,7 +85,6 @@ class Controller:
         self.params = robot_params or DEFAULT_PARAMS
         self.body_control = bool(body_control)
         self.kin = LegKinematics.from_params(self.params)
-        self._ik = scalar_leg_ik(self.kin.l1, self.kin.l2, self.kin.d)
         c = self.config
         g = c.gait
         self.dt = c.dt
@@ -100,6 +99,8 @@ class Controller:
         self._qmax = [float(v) for v in self.kin.q_max]
         self._qmin[2] = max(self._qmin[2], c.joint.knee_min)
         self._qmax[2] = min(self._qmax[2], c.joint.knee_max)
+        #: the IK clipped to those ranges (``reachable`` False where clipped)
+        self._ik = scalar_leg_ik(self.kin.l1, self.kin.l2, self.kin.d, tuple(self._qmin), tuple(self._qmax))
         self.body = BodyPID(c.body, self.dt, g.period)
         lim = c.limits
         self._slew_steps = (lim.max_accel * self.dt, lim.max_accel * self.dt, lim.max_yaw_accel * self.dt)
@@ -131,26 +132,14 @@ class Controller:
         self._ik_into(self.ref)
 
     # ------------------------------------------------------------------ pieces
-    def _slew(self, command) -> None:
-        cmd = self.cmd
-        for j, step in enumerate(self._slew_steps):
-            e = command[j] - cmd[j]
-            cmd[j] += step if e > step else (-step if e < -step else e)
-
     def _ik_into(self, feet) -> bool:
         ok = True
         q = self.q
         ik = self._ik
-        (amin, hmin, kmin), (amax, hmax, kmax) = self._qmin, self._qmax
         for i in range(4):
             hx, hy, hz = self._hips[i]
             fx, fy, fz = feet[i]
             a, h, k, r = ik(fx - hx, fy - hy, fz - hz, self._side[i])
-            if a < amin or a > amax or h < hmin or h > hmax or k < kmin or k > kmax:
-                r = False
-                a = amin if a < amin else (amax if a > amax else a)
-                h = hmin if h < hmin else (hmax if h > hmax else h)
-                k = kmin if k < kmin else (kmax if k > kmax else k)
             ok = ok and r
             j = 3 * i
             q[j], q[j + 1], q[j + 2] = a, h, k
@@ -208,7 +197,6 @@ class Controller:
         feet, offs, tds, los, stance, q = self.feet, self.off, self.td, self.lo, self.stance, self.q
         mx, my = vf[0], vf[1]
         ik = self._ik
-        (amin, hmin, kmin), (amax, hmax, kmax) = self._qmin, self._qmax
         ok = True
         for i, rx, ry, rz, pair, hpx, hpy, hpz, side in self._legs:
             in_stance, s = ph[pair]
@@ -259,13 +247,8 @@ class Controller:
                 fx, fy = fx + hfrac * (rx_ - fx), fy + hfrac * (ry_ - fy)
             f3 = feet[i]
             f3[0], f3[1], f3[2] = fx, fy, fz
-            # joint layer (_ik_into, inlined for the loop)
+            # joint layer (_ik_into, inlined for the loop): IK clipped to the joint ranges
             qa, qh, qk, r = ik(fx - hpx, fy - hpy, fz - hpz, side)
-            if qa < amin or qa > amax or qh < hmin or qh > hmax or qk < kmin or qk > kmax:
-                r = False
-                qa = amin if qa < amin else (amax if qa > amax else qa)
-                qh = hmin if qh < hmin else (hmax if qh > hmax else qh)
-                qk = kmin if qk < kmin else (kmax if qk > kmax else qk)
             ok = ok and r
             j = 3 * i
             q[j], q[j + 1], q[j + 2] = qa, qh, qk

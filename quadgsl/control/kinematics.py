@@ -97,10 +97,15 @@ def leg_ik_scalar(
 
 
 @lru_cache(maxsize=16)
-def scalar_leg_ik(l1: float, l2: float, d: float):
+def scalar_leg_ik(l1: float, l2: float, d: float, q_min: tuple[float, float, float] | None = None,
+                  q_max: tuple[float, float, float] | None = None):
     """``ik(x, y, z, side) -> (abduction, hip, knee, reachable)`` for legs of thigh ``l1``, shank
     ``l2`` and lateral offset ``d`` (m): :func:`leg_ik_scalar` with the geometry's constants computed
-    once (the control loop's IK; ``x, y, z`` in the leg frame, ``side`` +1 left / −1 right)."""
+    once (the control loop's IK; ``x, y, z`` in the leg frame, ``side`` +1 left / −1 right). With
+    joint limits ``q_min``, ``q_max`` (abduction, hip, knee; rad) the angles are clipped to them and
+    ``reachable`` is False where a limit clipped."""
+    limited = q_min is not None and q_max is not None
+    (amin, hmin, kmin), (amax, hmax, kmax) = (q_min, q_max) if limited else ((0.0,) * 3, (0.0,) * 3)
     dd = d * d
     dmin, dmax = abs(l1 - l2), l1 + l2
     reach_hi, reach_lo = dmax * dmax + _TOL, dmin * dmin - _TOL
@@ -136,6 +141,11 @@ def scalar_leg_ik(l1: float, l2: float, d: float):
             h -= TWO_PI
         elif h <= -PI:
             h += TWO_PI
+        if limited and (a < amin or a > amax or h < hmin or h > hmax or k < kmin or k > kmax):
+            ok = False
+            a = amin if a < amin else (amax if a > amax else a)
+            h = hmin if h < hmin else (hmax if h > hmax else h)
+            k = kmin if k < kmin else (kmax if k > kmax else k)
         return a, h, k, ok
 
     return ik
