@@ -187,14 +187,6 @@ class GridEnv:
             getattr(self, k)[...] = np.asarray(state[k])
 
     # ----------------------------------------------------------------------------- geometry
-    def _to_original(self, cells: np.ndarray, tf: np.ndarray) -> np.ndarray:
-        """Transformed cells ``(n, 2)`` ``(iy, ix)`` → cells of the original map."""
-        s = self.stack.S
-        u = np.stack([cells[:, 1], cells[:, 0]], axis=1) * 2 - (s - 1)  # doubled (x, y) offsets
-        back = np.einsum("nji,nj->ni", DIHEDRAL[tf], u)  # M^T u
-        back = (back + (s - 1)) // 2
-        return np.stack([back[:, 1], back[:, 0]], axis=1)
-
     def _to_transformed(self, cells: np.ndarray, tf: np.ndarray) -> np.ndarray:
         s = self.stack.S
         u = np.stack([cells[:, 1], cells[:, 0]], axis=1) * 2 - (s - 1)

@@ -1,7 +1,8 @@
 """A Gymnasium single-environment wrapper of the batched grid environment (B = 1).
 
 ``GasSearchEnv(maps, config, obs_config, transforms=True)``: ``observation_space`` a Box
-``(5, N, N)`` of ``obs_config.dtype`` (float16 by default; visits/obstacles in [0, 1], log concentration ≥ 0, wind unbounded),
+``(5, N, N)`` of ``obs_config.dtype`` (float16 by default; visits/obstacles in [0, 1], log
+concentration ≥ 0, wind unbounded),
 ``action_space`` Discrete(8) (heading 0 = east, counter-clockwise). ``reset(seed=...)`` seeds the
 episode sampler; ``info`` carries ``success`` and ``collision``.
 """

@@ -13,9 +13,10 @@ column eastwards (``ix``), as in the map. Same builder logic in the batched envi
 (``env.GridEnv``) and the deployment builder (``deploy.ObservationBuilder``).
 
 Values are stored in ``ObsConfig.dtype`` (float16 by default: half the bytes to copy per window,
-the precision the replay memory keeps anyway; relative rounding ≤ 2^-11). The environment returns
-windows of that dtype; the deployment builder returns float32 windows holding the same rounded
-values, so the network sees identical inputs in training, evaluation and deployment.
+the precision the replay memory keeps anyway; relative rounding ≤ 2^-11 above 6.1e-5, absolute
+≤ 3e-8 below). The environment returns windows of that dtype; the deployment builder returns
+float32 windows holding the same rounded values, so the network sees identical inputs in
+training, evaluation and deployment.
 """
 
 from __future__ import annotations
