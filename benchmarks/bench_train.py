@@ -4,6 +4,12 @@ held-out figures, from the run's eval.csv.
 
     python benchmarks/bench_train.py --out runs/real1 --steps 600000
     python benchmarks/bench_train.py --out runs/real1 --analyse
+
+The shipped checkpoint's run adds 24 generated obstacle maps (built on demand, ~30 s each, cached):
+
+    quadgsl fields generate --seed 3 --n 24 --prefix gen --out-dir runs/gen
+    python benchmarks/bench_train.py --out runs/gen33 --extra runs/gen/gen_*.toml --steps 600000 \
+        --envs 16 --buffer 100000 --eval-every 50000
 """
 
 from __future__ import annotations
@@ -26,14 +32,20 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--target", type=float, default=0.95, help="held-out success to reach")
     ap.add_argument("--analyse", action="store_true", help="only read an existing run directory")
+    ap.add_argument("--extra", nargs="*", default=[], help="more training scenarios (names or files)")
+    ap.add_argument("--envs", type=int, default=32, help="parallel environments")
+    ap.add_argument("--buffer", type=int, default=50_000, help="replay capacity (transitions)")
+    ap.add_argument("--eval-every", type=int, default=100_000, help="steps between held-out evaluations")
     args = ap.parse_args()
     wall = None
     if not args.analyse:
         from quadgsl.cli import main as quadgsl_main
 
         t = time.perf_counter()
-        rc = quadgsl_main(["train", "--scenarios", *TRAIN, "--eval-scenarios", *HELDOUT, "--steps", str(args.steps),
-                           "--eval-every", "100000", "--eval-trials", "50", "--seed", str(args.seed), "--out", args.out])
+        rc = quadgsl_main(["train", "--scenarios", *TRAIN, *args.extra, "--eval-scenarios", *HELDOUT,
+                           "--steps", str(args.steps), "--envs", str(args.envs), "--buffer", str(args.buffer),
+                           "--eval-every", str(args.eval_every), "--checkpoint-every", str(args.eval_every),
+                           "--eval-trials", "50", "--seed", str(args.seed), "--out", args.out])
         wall = time.perf_counter() - t
         if rc:
             return rc

@@ -64,6 +64,21 @@ def test_summary_counts_success_falls_and_mean_overhead_of_successes():
     assert p["median_episode_ratio"] == pytest.approx(1.25) and p["within_20pct"] == 0.0
 
 
+def test_paired_medians_resist_one_outlier_search():
+    """Three paired episodes, one grid search 10x longer: the ratio of means is dragged down, the
+    ratio of medians (the search evaluation's statistic) is not."""
+    rows = []
+    for start, oe, og in (("a", 2.0, 2.0), ("b", 3.0, 3.3), ("c", 4.0, 40.0)):
+        for mode, ov in (("e2e", oe), ("grid", og)):
+            rows.append(dict(mode=mode, policy="p", scenario="s", start=start, seed=0, success=True, fell=False,
+                             collision=False, overhead_rate=ov, steps=10, sim_seconds=1.0))
+    p = C.summarize(rows)["paired"]["p"]
+    assert p["ratio"] == pytest.approx(9.0 / 45.3)
+    assert p["median_overhead_e2e"] == 3.0 and p["median_overhead_grid"] == 3.3
+    assert p["median_ratio"] == pytest.approx(3.0 / 3.3)
+    assert "ratio 0.909" in C.format_summary(C.summarize(rows))
+
+
 def test_bad_start_stops_the_campaign_before_any_episode():
     tasks = C.make_tasks(["empty15"], ["random"], ["99,99"], [0], modes=("grid",))
     with pytest.raises(QuadgslError, match="outside"):
@@ -79,3 +94,24 @@ def test_start_lists():
     assert C.parse_starts("exp1,exp2") == ["exp1", "exp2"]
     assert C.parse_starts("1.25,3.75") == ["1.25,3.75"]
     assert C.parse_starts("1.25,3.75;exp2") == ["1.25,3.75", "exp2"]
+
+
+def test_random_starts_are_valid_distinct_and_the_same_for_every_call():
+    """random:N gives N distinct cell centres that every mission accepts (free after the footprint
+    dilation, the source reachable, not at/next to it), the same on each call (paired policies)."""
+    from quadgsl.sim.mission import prepare_mission
+
+    starts = C.expand_starts("test_01", ["random:6"])
+    assert starts == C.expand_starts("test_01", ["random:6"])
+    assert len(set(starts)) == 6
+    for st in starts:
+        setup = prepare_mission("test_01", "random", st)
+        sy, sx = setup.source_cell
+        iy, ix = setup.start_cell
+        assert max(abs(iy - sy), abs(ix - sx)) > 1 and setup.shortest_m > 0
+    tasks = C.make_tasks(["test_01"], ["random", "surge-cast"], ["random:2"], [0], modes=("e2e", "grid"))
+    assert len(tasks) == 8 and {t.start for t in tasks} == set(C.expand_starts("test_01", ["random:2"]))
+    with pytest.raises(QuadgslError, match="random:N"):
+        C.expand_starts("test_01", ["random:many"])
+    with pytest.raises(QuadgslError, match="possible start cells"):
+        C.expand_starts("test_01", ["random:100000"])

@@ -100,11 +100,43 @@ def parse_seeds(text: str) -> list[int]:
         raise QuadgslError(f"--seeds {text!r}: expected 0,1,2 or a range 0-4 or x5 (= 0..4)") from None
 
 
+def random_starts(scenario_spec: str, n: int) -> list[str]:
+    """``n`` distinct random start cells of a scenario as ``"X,Y"`` cell centres (m): free cells of
+    the mission's navigation grid (obstacles dilated by the robot's footprint) that can reach the
+    source and are not at or next to it — the evaluation's start distribution. Deterministic per
+    scenario name, so every policy and mode of a campaign gets the same starts."""
+    import zlib
+
+    import numpy as np
+
+    from quadgsl.robot.params import RobotParams
+    from quadgsl.search.maps import load_maps
+    from quadgsl.sim.mission import MissionConfig, load_scenario_and_field
+
+    scen, fld = load_scenario_and_field(scenario_spec)
+    cell = MissionConfig().cell
+    maps = load_maps(str(fld.path) if getattr(fld, "path", None) else scenario_spec, cell,
+                     RobotParams().footprint_radius)
+    free = maps.free_starts()
+    if n < 1 or n > len(free):
+        raise QuadgslError(f"--starts random:{n}: scenario {scen.name!r} has {len(free)} possible start cells")
+    rng = np.random.default_rng(zlib.crc32(scen.name.encode()))
+    pick = free[np.sort(rng.choice(len(free), size=n, replace=False))]
+    return [f"{(ix + 0.5) * cell:g},{(iy + 0.5) * cell:g}" for iy, ix in pick]
+
+
 def expand_starts(scenario_spec: str, starts: Sequence[str]) -> list[str]:
-    """Starts of one scenario: ``all`` = its named starts (sorted); names and ``X,Y`` pass through."""
+    """Starts of one scenario: ``all`` = its named starts (sorted); ``random:N`` = N random start
+    cells (:func:`random_starts`); names and ``X,Y`` pass through."""
     out: list[str] = []
     for s in starts:
-        if s == "all":
+        if s.startswith("random:"):
+            try:
+                n = int(s.split(":", 1)[1])
+            except ValueError:
+                raise QuadgslError(f"--starts {s!r}: expected random:N with N a whole number") from None
+            out.extend(random_starts(scenario_spec, n))
+        elif s == "all":
             from quadgsl.scenario import load_scenario
 
             named = sorted(dict(load_scenario(scenario_spec).starts))
@@ -277,8 +309,10 @@ def summarize(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """Per ``mode/policy``: ``episodes``, ``errors``, ``success_rate``, ``falls``, ``collisions``,
     ``mean_overhead`` (successful episodes), ``mean_steps``, ``sim_seconds``; plus ``paired``: per
     policy, over episodes (scenario, start, seed) that both modes found, the mean e2e and grid
-    overhead rates, their ratio, the median per-episode ratio and the share of episodes whose
-    e2e overhead is within 20 % of the grid's."""
+    overhead rates and their ratio, the median e2e and grid overhead rates and their ratio (the
+    median is the search evaluation's overhead statistic, robust to the odd very long search), the
+    median per-episode ratio and the share of episodes whose e2e overhead is within 20 % of the
+    grid's."""
     groups: dict[str, list[dict[str, Any]]] = {}
     for r in rows:
         groups.setdefault(f"{r['mode']}/{r['policy']}", []).append(r)
@@ -320,9 +354,12 @@ def summarize(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
         me = sum(p[0] for p in pr) / len(pr) if pr else None
         mg = sum(p[1] for p in pr) / len(pr) if pr else None
         ratios = sorted(p[0] / p[1] for p in pr if p[1] > 0)
+        mde, mdg = _median([p[0] for p in pr]), _median([p[1] for p in pr])
         out["paired"][pol] = dict(
             episodes=n_pairs, both_found=n_both, mean_overhead_e2e=me, mean_overhead_grid=mg,
             ratio=(me / mg) if me is not None and mg else None,
+            median_overhead_e2e=mde, median_overhead_grid=mdg,
+            median_ratio=(mde / mdg) if mde is not None and mdg else None,
             median_episode_ratio=_median(ratios),
             within_20pct=(sum(1 for r in ratios if abs(r - 1.0) <= 0.2) / len(ratios)) if ratios else None,
         )
@@ -352,7 +389,9 @@ def format_summary(summary: dict[str, Any]) -> str:
         for pol, p in summary["paired"].items():
             lines.append(
                 f"  {pol:26s} {p['both_found']}/{p['episodes']} both found; overhead e2e {f(p['mean_overhead_e2e'])}"
-                f" grid {f(p['mean_overhead_grid'])} ratio of means {f(p['ratio'], '.3f')}; per episode: median"
+                f" grid {f(p['mean_overhead_grid'])} ratio of means {f(p['ratio'], '.3f')}; medians e2e"
+                f" {f(p.get('median_overhead_e2e'))} grid {f(p.get('median_overhead_grid'))} ratio"
+                f" {f(p.get('median_ratio'), '.3f')}; per episode: median"
                 f" ratio {f(p['median_episode_ratio'], '.3f')}, within 20 % {f(p['within_20pct'], '.0%')}"
             )
     return "\n".join(lines)
@@ -417,7 +456,7 @@ def add_campaign_parser(sub) -> None:
     )
     p.add_argument("--scenarios", required=True, help="comma-separated scenario names or paths")
     p.add_argument("--policies", default="dqn", help="comma-separated policy specs (default dqn)")
-    p.add_argument("--starts", default="all", help="comma-separated start names, 'all' (each scenario's named starts) or X,Y pairs separated by ';' (default all)")
+    p.add_argument("--starts", default="all", help="comma-separated start names, 'all' (each scenario's named starts), 'random:N' (N random free start cells per scenario, the same for every policy and mode) or X,Y pairs separated by ';' (default all)")
     p.add_argument("--seeds", default="0", help="seeds: 0,1,2 or 0-4 or x5 (default 0)")
     p.add_argument("--mode", default="e2e", help="e2e | grid | e2e,grid (both, paired; default e2e)")
     p.add_argument("--out", required=True, help="CSV file to write (summary next to it as .summary.json)")
