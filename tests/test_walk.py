@@ -102,6 +102,28 @@ def test_walker_steps_one_control_period_and_follows_command_changes():
         walker.step((9.0, 0.0, 0.0))
 
 
+
+def test_sensors_on_the_last_substep_only_change_nothing():
+    """The Walker evaluates MuJoCo sensors on the last physics substep of a control period only
+    (where the controller reads them): state, log and sensor readings equal those of a walker
+    that evaluates them on every substep, bit for bit; the model's flags are left as they were."""
+    from quadgsl.terrain.spec import TerrainSpec
+
+    runs = []
+    for every_substep in (False, True):
+        world = build_world(TerrainSpec(size=(4.0, 4.0), kind="rough", seed=1), start=(1.0, 2.0, 0.0))
+        walker = Walker(world)
+        if every_substep:
+            walker._no_sensor_bit = 0
+        flags = world.model.opt.disableflags
+        for _ in range(150):
+            walker.step((0.15, 0.05, 0.2))
+        assert world.model.opt.disableflags == flags
+        runs.append((walker.log.buf[: walker.log.n].copy(), world.data.qpos.copy(), world.data.sensordata.copy()))
+    for a, b in zip(*runs):
+        np.testing.assert_array_equal(a, b)
+    assert np.any(runs[0][2] != 0.0)  # the readings are live, not left at zero
+
 def test_divergence_is_a_clear_error():
     world = build_world()
     walker = Walker(world)

@@ -113,6 +113,10 @@ class Walker:
         import mujoco
 
         self._mj_step = mujoco.mj_step
+        #: sensors are evaluated on the last substep only, where the controller reads them: the
+        #: physics does not depend on them, so the trajectory is bit-identical (tested) and each
+        #: earlier substep skips the sensor pipeline (accelerometer → rnePostConstraint, touch).
+        self._no_sensor_bit = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
         self.world = world
         self.model, self.data = world.model, world.data
         self.config = config or ControllerConfig()
@@ -194,8 +198,15 @@ class Walker:
         self._ctrl[self._act] = self.controller.step(self.t, st, cmd)
         m, step, dt = self.model, self._mj_step, self.dt
         t_expect = d.time + 0.5 * dt
-        for _ in range(self.substeps):
-            step(m, d)
+        if self.substeps > 1:
+            opt = m.opt
+            flags = opt.disableflags
+            opt.disableflags = flags | self._no_sensor_bit
+            try:
+                step(m, d, self.substeps - 1)
+            finally:
+                opt.disableflags = flags
+        step(m, d)
         if d.time < t_expect:  # MuJoCo resets the state (and its clock) on a bad qpos/qvel/qacc
             self._diverged("the simulation reset itself")
         self.steps = n = self.steps + 1
