@@ -53,13 +53,13 @@ def test_td_loss_decreases_with_updates(maps):
     target.load_state_dict(q.state_dict())
     opt = torch.optim.Adam(q.parameters(), lr=3e-3)
     batch = buf.sample(128, rng)
-    first = float(td_loss(q, target, batch, 0.99, False))
+    first = td_loss(q, target, batch, 0.99, False).item()
     for _ in range(100):
         loss = td_loss(q, target, batch, 0.99, False)  # frozen target: a fixed regression
         opt.zero_grad()
         loss.backward()
         opt.step()
-    assert float(td_loss(q, target, batch, 0.99, False)) < 0.5 * first
+    assert td_loss(q, target, batch, 0.99, False).item() < 0.5 * first
 
 
 def test_resumed_run_ends_where_the_uninterrupted_run_ends(maps, tmp_path):
