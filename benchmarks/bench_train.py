@@ -56,7 +56,10 @@ def main() -> int:
            "target": args.target,
            "reached_at_step": None if hit is None else int(float(hit["step"])),
            "reached_at_s": None if hit is None else float(hit["seconds"]),
-           "final_heldout_success": float(rows[-1]["success_rate"]) if rows else None}
+           "final_heldout_success": float(rows[-1]["success_rate"]) if rows else None,
+           "final_step": int(float(rows[-1]["step"])) if rows else None,
+           # training clock of the run's last held-out evaluation (the run's own timer, also when --analyse)
+           "final_eval_s": float(rows[-1]["seconds"]) if rows else None}
     print(json.dumps(res))
     return 0
 
