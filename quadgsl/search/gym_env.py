@@ -27,9 +27,10 @@ class GasSearchEnv(gym.Env):
         dt = obs_config.np_dtype
         low = np.zeros((N_CHANNELS, n, n), dtype=dt)
         high = np.ones((N_CHANNELS, n, n), dtype=dt)
-        high[CH_CONC] = np.inf
-        low[[CH_WIND_X, CH_WIND_Y]] = -np.inf
-        high[[CH_WIND_X, CH_WIND_Y]] = np.inf
+        big = np.finfo(dt).max  # unbounded channels: any finite value of the dtype
+        high[CH_CONC] = big
+        low[[CH_WIND_X, CH_WIND_Y]] = -big
+        high[[CH_WIND_X, CH_WIND_Y]] = big
         self.observation_space = gym.spaces.Box(low, high, dtype=dt)
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
         self._env = GridEnv(self._maps, 1, np.random.default_rng(), config, obs_config, transforms, autoreset=False)
