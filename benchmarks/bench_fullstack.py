@@ -3,7 +3,8 @@
 Walks the robot with the three-layer controller for --seconds of simulated time on each terrain and,
 in the same run and on the same compiled model, times bare ``mujoco.mj_step`` with
 ``benchmarks/bench_physics.bare_step_speed``. Reports real-time factors (process CPU time, one
-core; wall time alongside) and the ratio full/bare (goal >= 0.6; target full >= 50x real time).
+core; wall time alongside) and the ratio full/bare (goal >= 0.6; target full >= 50x real time), and
+where a control period's CPU time goes (MuJoCo vs the Python controller/walker, a second pass).
 
     python benchmarks/bench_fullstack.py --seconds 20 --json
     python benchmarks/bench_fullstack.py --seconds 20 --timestep 0.002,0.0025 --json   # other steps too
@@ -30,7 +31,30 @@ def full_stack_speed(world, seconds: float, command=(0.2, 0.0, 0.0)) -> dict:
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     sim = n * walker.dt
     return {"sim_s": sim, "wall_s": wall, "realtime_factor": sim / wall, "cpu_realtime_factor": sim / cpu,
-            "fell": walker.fallen}
+            "fell": walker.fallen, "control_period_s": walker.dt, **period_breakdown(walker, command, max(1, n // 2))}
+
+
+def period_breakdown(walker, command, n: int) -> dict:
+    """Where a control period's CPU time goes, from a second pass of ``n`` periods that times the
+    walker's ``mj_step`` calls: ``physics_us_per_period`` (MuJoCo) and ``python_us_per_period``
+    (controller, state reading, checks, log; the timing wrapper adds ~1 µs per call to it)."""
+    inner, spent = walker._mj_step, [0.0]
+    clock = time.process_time
+
+    def timed(m, d, nstep=1):
+        t = clock()
+        inner(m, d, nstep)
+        spent[0] += clock() - t
+
+    walker._mj_step = timed
+    try:
+        c0 = clock()
+        for _ in range(n):
+            walker.step(command)
+        total = clock() - c0
+    finally:
+        walker._mj_step = inner
+    return {"physics_us_per_period": 1e6 * spent[0] / n, "python_us_per_period": 1e6 * (total - spent[0]) / n}
 
 
 def parse_timesteps(ap: argparse.ArgumentParser, text: str) -> list[float]:
@@ -64,6 +88,9 @@ def measure(kind: str, seconds: float, timestep: float | None) -> dict:
         "bare_realtime_factor_wall": bare["realtime_factor"],
         "ratio": full["cpu_realtime_factor"] / bare["cpu_realtime_factor"],
         "fell": full["fell"],
+        "physics_us_per_period": full["physics_us_per_period"],
+        "python_us_per_period": full["python_us_per_period"],
+        "control_period_s": full["control_period_s"],
     }
 
 
@@ -96,7 +123,8 @@ def main(argv=None) -> int:
                 out["other_timesteps"].setdefault(f"{ts:g}", {})[kind] = r
             print(f"{kind:5s} dt={r['timestep'] * 1e3:g} ms: full stack {r['full_realtime_factor']:.1f}x real time "
                   f"(wall {r['full_realtime_factor_wall']:.1f}x), bare mj_step {r['bare_realtime_factor']:.1f}x "
-                  f"(wall {r['bare_realtime_factor_wall']:.1f}x), ratio {r['ratio']:.2f}", flush=True)
+                  f"(wall {r['bare_realtime_factor_wall']:.1f}x), ratio {r['ratio']:.2f}; per {r['control_period_s'] * 1e3:g} ms control period: "
+                  f"physics {r['physics_us_per_period']:.0f} us, Python {r['python_us_per_period']:.0f} us", flush=True)
     out["load_average_end"] = os.getloadavg()[0]
     if args.json:
         print_json(out)
