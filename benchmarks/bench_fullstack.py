@@ -31,13 +31,15 @@ def full_stack_speed(world, seconds: float, command=(0.2, 0.0, 0.0)) -> dict:
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     sim = n * walker.dt
     return {"sim_s": sim, "wall_s": wall, "realtime_factor": sim / wall, "cpu_realtime_factor": sim / cpu,
-            "fell": walker.fallen, "control_period_s": walker.dt, **period_breakdown(walker, command, max(1, n // 2))}
+            "fell": walker.fallen, "control_period_s": walker.dt,
+            **period_breakdown(walker, command, max(1, n // 2), period_us=1e6 * cpu / n)}
 
 
-def period_breakdown(walker, command, n: int) -> dict:
-    """Where a control period's CPU time goes, from a second pass of ``n`` periods that times the
-    walker's ``mj_step`` calls: ``physics_us_per_period`` (MuJoCo) and ``python_us_per_period``
-    (controller, state reading, checks, log; the timing wrapper adds ~1 µs per call to it)."""
+def period_breakdown(walker, command, n: int, period_us: float) -> dict:
+    """Where a control period's CPU time goes: a second pass of ``n`` periods times the walker's
+    ``mj_step`` calls (``physics_us_per_period``, MuJoCo); ``python_us_per_period`` is the untimed
+    first pass's ``period_us`` minus that (controller, state reading, checks, log), so the timing
+    wrapper's own cost is not counted in either."""
     inner, spent = walker._mj_step, [0.0]
     clock = time.process_time
 
@@ -48,13 +50,12 @@ def period_breakdown(walker, command, n: int) -> dict:
 
     walker._mj_step = timed
     try:
-        c0 = clock()
         for _ in range(n):
             walker.step(command)
-        total = clock() - c0
     finally:
         walker._mj_step = inner
-    return {"physics_us_per_period": 1e6 * spent[0] / n, "python_us_per_period": 1e6 * (total - spent[0]) / n}
+    physics = 1e6 * spent[0] / n
+    return {"physics_us_per_period": physics, "python_us_per_period": period_us - physics}
 
 
 def parse_timesteps(ap: argparse.ArgumentParser, text: str) -> list[float]:
