@@ -110,19 +110,16 @@ def random_starts(scenario_spec: str, n: int) -> list[str]:
     import numpy as np
 
     from quadgsl.robot.params import RobotParams
-    from quadgsl.search.maps import load_maps
-    from quadgsl.sim.mission import MissionConfig, load_scenario_and_field
+    from quadgsl.sim.mission import MissionConfig, cell_centre, load_navigation
 
-    scen, fld = load_scenario_and_field(scenario_spec)
     cell = MissionConfig().cell
-    maps = load_maps(str(fld.path) if getattr(fld, "path", None) else scenario_spec, cell,
-                     RobotParams().footprint_radius)
+    scen, _fld, maps = load_navigation(scenario_spec, cell, RobotParams().footprint_radius)
     free = maps.free_starts()
     if n < 1 or n > len(free):
         raise QuadgslError(f"--starts random:{n}: scenario {scen.name!r} has {len(free)} possible start cells")
     rng = np.random.default_rng(zlib.crc32(scen.name.encode()))
     pick = free[np.sort(rng.choice(len(free), size=n, replace=False))]
-    return [f"{(ix + 0.5) * cell:g},{(iy + 0.5) * cell:g}" for iy, ix in pick]
+    return ["{:g},{:g}".format(*cell_centre((int(iy), int(ix)), cell)) for iy, ix in pick]
 
 
 def expand_starts(scenario_spec: str, starts: Sequence[str]) -> list[str]:

@@ -377,6 +377,21 @@ def grid_maps(fld: Any, cell: float, dilate_radius: float) -> Any:
 _LOADED: dict[tuple, tuple[Any, Any, Any]] = {}
 
 
+def load_navigation(scenario: str, cell: float, dilate_radius: float) -> tuple[Any, Any, Any]:
+    """``(scenario, field, GridMaps)`` of a scenario name / path, the grid dilated by
+    ``dilate_radius`` (m); the last one loaded is kept in memory (a campaign prepares many episodes
+    of one scenario per process) and the gridded maps are cached on disk by the search area."""
+    key = (scenario, cell, dilate_radius)
+    if key not in _LOADED:
+        from quadgsl.search.maps import load_maps
+
+        scen, fld = load_scenario_and_field(scenario)
+        target = fld.path if getattr(fld, "path", None) else scenario
+        _LOADED.clear()
+        _LOADED[key] = (scen, fld, load_maps(str(target), cell, dilate_radius))
+    return _LOADED[key]
+
+
 def prepare_mission(
     scenario: str | Any,
     policy: str,
@@ -398,15 +413,7 @@ def prepare_mission(
     params = robot_params or RobotParams()
     pol = _make_policy(policy, cfg)  # first: a bad policy fails fast, before the field is read
     if isinstance(scenario, str):
-        key = (scenario, cfg.cell, params.footprint_radius)
-        if key not in _LOADED:  # a campaign prepares many episodes of one scenario per process
-            from quadgsl.search.maps import load_maps
-
-            scen, fld = load_scenario_and_field(scenario)
-            target = fld.path if getattr(fld, "path", None) else scenario
-            _LOADED.clear()  # gridded once per field file, cached on disk by the search area
-            _LOADED[key] = (scen, fld, load_maps(str(target), cfg.cell, params.footprint_radius))
-        scen, fld, maps = _LOADED[key]
+        scen, fld, maps = load_navigation(scenario, cfg.cell, params.footprint_radius)
     else:
         if field is None:
             raise QuadgslError("prepare_mission: a scenario object needs its field")

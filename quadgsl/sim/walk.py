@@ -138,7 +138,7 @@ class Walker:
                                           for leg in ("FL", "FR", "RL", "RR")]))
         self._body = world.trunk_body_id
         # the hot loop reads through cached views of the MjData buffers (fixed for its lifetime)
-        self._ctrl, self._xpos_trunk = d.ctrl, d.xpos[self._body]
+        self._ctrl, self._xpos_trunk, self._opt = d.ctrl, d.xpos[self._body], m.opt
         self._read_force = _reader(d.actuator_force, self._act)
         self._read_dof_vel = _reader(d.qvel, self._dof)
         self._read_feet = _reader(d.site_xpos, self._feet)
@@ -199,7 +199,7 @@ class Walker:
         m, step, dt = self.model, self._mj_step, self.dt
         t_expect = d.time + 0.5 * dt
         if self.substeps > 1:
-            opt = m.opt
+            opt = self._opt
             flags = opt.disableflags
             opt.disableflags = flags | self._no_sensor_bit
             try:
