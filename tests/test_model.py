@@ -85,7 +85,7 @@ def test_robot_file_keeps_the_menagerie_element_order_and_classes():
     root = ET.parse(ROBOT_XML).getroot()
     order = [child.tag for child in root]
     assert order == ["compiler", "option", "default", "asset", "worldbody", "actuator", "sensor"]
-    assert root.find("option").get("integrator") == "implicitfast"
+    assert root.find("option").get("integrator") == "Euler"
     assert root.find("option").get("timestep") == "0.002"
     classes = {d.get("class") for d in root.iter("default")}
     assert {"quadgsl_servo", "abduction", "hip", "knee", "visual", "collision", "foot"} <= classes

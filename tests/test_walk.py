@@ -124,6 +124,29 @@ def test_sensors_on_the_last_substep_only_change_nothing():
         np.testing.assert_array_equal(a, b)
     assert np.any(runs[0][2] != 0.0)  # the readings are live, not left at zero
 
+
+def test_euler_without_islands_equals_implicitfast_with_islands():
+    """ArenaParams' Euler (implicit joint damping) and island discovery off integrate the servo
+    model exactly as implicitfast with islands does (the actuators have no velocity gain; one robot
+    is one island): walking on a rough map gives the same log and state, bit for bit."""
+    from quadgsl.robot.world import ArenaParams
+    from quadgsl.terrain.spec import TerrainSpec
+
+    default = ArenaParams()
+    assert default.integrator == "Euler" and not default.islands
+    runs = []
+    for arena in (default, ArenaParams(integrator="implicitfast", islands=True)):
+        world = build_world(TerrainSpec(size=(4.0, 4.0), kind="rough", seed=1), start=(1.0, 2.0, 0.0),
+                            arena=arena)
+        island_off = bool(world.model.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_ISLAND)
+        assert island_off == (not arena.islands)
+        walker = Walker(world)
+        for _ in range(150):
+            walker.step((0.15, 0.05, 0.2))
+        runs.append((walker.log.buf[: walker.log.n].copy(), world.data.qpos.copy(), world.data.qvel.copy()))
+    for a, b in zip(*runs):
+        np.testing.assert_array_equal(a, b)
+
 def test_divergence_is_a_clear_error():
     world = build_world()
     walker = Walker(world)

@@ -154,7 +154,7 @@ def test_physics_step_is_one_argument_away_and_validated():
     for ts in (0.0025, 0.005):
         w = build_world(timestep=ts)
         assert w.model.opt.timestep == ts
-        assert w.model.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        assert w.model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
     # ArenaParams.timestep reaches the model too (the robot file's own <option> must not win)
     assert build_world(arena=ArenaParams(timestep=0.005)).timestep == 0.005
     for bad in (0.0, -0.002, float("nan"), 0.05, "fast"):

@@ -24,10 +24,15 @@ from quadgsl.terrain.spec import TerrainSpec
 class ArenaParams:
     """Simulation and look of the arena."""
 
-    #: Physics step (s): 2 ms keeps the kp-25 servos with 0.02 armature stable under implicitfast.
+    #: Physics step (s): 2 ms keeps the kp-25 servos with 0.02 armature stable and accurate.
     timestep: float = 0.002
-    #: implicitfast: joint damping and actuator velocity terms are integrated implicitly (REFERENCES).
-    integrator: str = "implicitfast"
+    #: Euler with MuJoCo's implicit joint damping (eulerdamp on): the servos' only velocity term is
+    #: the joint damping (the position actuators have no kv), so this is the same integration as
+    #: implicitfast — bit for bit, tested — and skips implicitfast's velocity-derivative pass.
+    integrator: str = "Euler"
+    #: MuJoCo's constraint-island discovery: one robot is one island, so finding islands is pure
+    #: overhead (~2.5 µs of a ~36 µs step on a rough map; bit-identical off, tested).
+    islands: bool = False
     #: Depth of the heightfield's base box below z = 0 (m): MuJoCo's hfield base_z, any positive value.
     hfield_base: float = 0.05
     #: The plane under a rough map sits this far below z = 0 (m), so valleys touch the hfield only.
@@ -76,6 +81,8 @@ def build_arena(terrain: TerrainSpec, arena: ArenaParams = ArenaParams()):
     root.compiler.angle = "radian"
     root.option.timestep = arena.timestep
     root.option.integrator = arena.integrator
+    if not arena.islands:
+        root.option.flag.island = "disable"
     vis_global = getattr(root.visual, "global")
     vis_global.offwidth, vis_global.offheight = arena.offscreen_size
     vis_global.azimuth, vis_global.elevation = -130.0, -25.0
@@ -353,6 +360,7 @@ def build_world(
     # make them the arena's so that ArenaParams / ``timestep`` decide
     robot.option.timestep = arena.timestep
     robot.option.integrator = arena.integrator
+    robot.option.flag.island = "enable" if arena.islands else "disable"
     root.attach(robot).add("freejoint", name="root")
     xml = root.to_xml_string()
     try:

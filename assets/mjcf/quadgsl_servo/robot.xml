@@ -4,7 +4,10 @@
 <mujoco model="quadgsl_servo">
   <compiler angle="radian" autolimits="true"/>
 
-  <option timestep="0.002" integrator="implicitfast"/>
+  <!-- Euler integrates the joint damping implicitly; with no actuator velocity gain it equals implicitfast. -->
+  <option timestep="0.002" integrator="Euler">
+    <flag island="disable"/>
+  </option>
 
   <default>
     <default class="quadgsl_servo">
