@@ -111,3 +111,51 @@ def test_knee_limits_of_the_config_clip_the_ik():
     assert not ctrl._ik_into(feet)
     assert np.all(ctrl.q[2::3] == -0.5)
     assert ctrl._ik_into(ctrl.ref)  # the standing reference is reachable
+
+
+_SYNTHETIC_RUN = """
+import sys
+import numpy as np
+from quadgsl.control.controller import Controller, RobotState
+
+def run():
+    rng = np.random.default_rng(0)
+    out = []
+    for body in (True, False):
+        c, st = Controller(body_control=body), RobotState()
+        for k in range(400):
+            st.roll, st.pitch = rng.normal(0.0, 0.08, 2)
+            st.gyro, st.velocity = rng.normal(0.0, 0.4, 3), rng.normal(0.0, 0.25, 3)
+            cmd = (0.25 * np.sin(k / 40), 0.12 * np.cos(k / 55), 0.6 * np.sin(k / 25))
+            q = c.step(k * c.dt, st, cmd)
+            out.append(np.concatenate([q, c.feet.ravel(), c.command_state, c.leg_state.ravel(),
+                                       c.body.state, c.body.ff.ravel(), [c.last_reachable]]))
+    return np.array(out)
+
+if __name__ == "__main__":
+    import types
+    from quadgsl.control.controller import control_step
+    assert isinstance(control_step, types.FunctionType)  # really the plain-Python source
+    np.save(sys.argv[1], run())
+"""
+
+
+def test_compiled_controller_equals_its_python_source(tmp_path):
+    """The controller's hot path is compiled with numba; run as plain Python (NUMBA_DISABLE_JIT=1,
+    a separate process) the same source gives the same servo targets, foot targets and internal
+    state, bit for bit, over random states and commands with and without the body layer."""
+    import os
+    import subprocess
+    import sys
+
+    script = tmp_path / "run.py"
+    script.write_text(_SYNTHETIC_RUN)
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    subprocess.run([sys.executable, str(script), str(tmp_path / "py.npy")], check=True, env=env)
+    ns: dict = {}
+    exec(compile(_SYNTHETIC_RUN, "run", "exec"), ns)
+    compiled = ns["run"]()
+    python = np.load(tmp_path / "py.npy")
+    assert compiled.shape == python.shape and np.isfinite(compiled).all()
+    np.testing.assert_array_equal(compiled, python)
+    assert np.ptp(compiled[:, :12], axis=0).min() > 0.01  # the servo targets moved

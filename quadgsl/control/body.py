@@ -38,50 +38,135 @@ from __future__ import annotations
 
 from math import cos, sin
 
+import numpy as np
+
+from quadgsl.control._jit import jit
 from quadgsl.control.config import BodyPIDConfig, GaitConfig
 
-__all__ = ["BodyPID", "tilt_matrix", "rotate_point"]
+__all__ = ["BodyPID", "body_constants", "body_update", "pid_axis", "tilt_matrix", "rotate_point"]
+
+# Layout of the constants vector (``body_constants``) and of the state vector (``BodyPID.state``)
+# that the compiled :func:`body_update` reads; module-level ints are compile-time constants there.
+(B_ALPHA, B_KP, B_KD, B_KI, B_DT, B_ILIM, B_OLIM, B_ROLL_SCALE, B_PITCH_SCALE, B_PITCH_STILL, B_SCHED_VX,
+ B_REP_GAIN, B_REP_FORGET, B_REP_LIMIT, B_REP_BINS, B_REP_LEAD, B_SIZE) = range(17)
+(S_F_ROLL, S_F_PITCH, S_I_ROLL, S_I_PITCH, S_U_ROLL, S_U_PITCH, S_FIRST, S_SIZE) = range(8)
 
 
-def _clip(v: float, lim: float) -> float:
+@jit
+def clip(v: float, lim: float) -> float:
+    """``v`` clipped to ``[-lim, lim]``."""
     return lim if v > lim else (-lim if v < -lim else v)
+
+
+@jit
+def pid_axis(e: float, rate: float, integ: float, scale: float, kp: float, kd: float, ki: float, dt: float,
+             integral_limit: float, output_limit: float) -> tuple[float, float]:
+    """One PID axis: ``(u, new_integral)`` for the error ``e`` (rad), the measured rate (rad/s) as
+    the derivative, the integral contribution ``integ`` (rad) and the gain multiplier ``scale``;
+    conditional integration while saturated, both clamped (module docstring)."""
+    p_d = scale * (kp * e + kd * rate)
+    new_i = clip(integ + scale * ki * e * dt, integral_limit)
+    u = p_d + new_i
+    if (u > output_limit and e > 0.0) or (u < -output_limit and e < 0.0):
+        new_i = integ  # saturated: do not integrate further in that direction
+        u = p_d + new_i
+    return clip(u, output_limit), new_i
+
+
+@jit
+def still_weight(c: np.ndarray, forward_command: float) -> float:
+    """Weight in [0, 1] of the "still" gains: ``1 − |vx| / pitch_schedule_vx`` clipped at 0; 0 for
+    a NaN command (no scheduling). ``c``: :func:`body_constants`."""
+    if forward_command != forward_command:
+        return 0.0
+    w = 1.0 - abs(forward_command) / c[B_SCHED_VX]
+    return w if w > 0.0 else 0.0
+
+
+@jit
+def body_update(c: np.ndarray, st: np.ndarray, ff: np.ndarray, roll: float, pitch: float, roll_rate: float,
+                pitch_rate: float, roll_target: float, pitch_target: float, forward_command: float,
+                gait_phase: float) -> tuple[float, float]:
+    """One period of the body layer (what :meth:`BodyPID.update` runs; the controller's compiled
+    step calls it directly): updates the state ``st (S_SIZE,)`` and the feedforward tables
+    ``ff (2, repetitive_bins)`` in place and returns ``(u_roll, u_pitch)`` (rad). ``c``:
+    :func:`body_constants`; ``forward_command`` / ``gait_phase`` NaN = none (see :meth:`BodyPID.update`)."""
+    if st[S_FIRST] != 0.0:
+        st[S_F_ROLL], st[S_F_PITCH], st[S_FIRST] = roll, pitch, 0.0
+    a = c[B_ALPHA]
+    st[S_F_ROLL] += a * (roll - st[S_F_ROLL])
+    st[S_F_PITCH] += a * (pitch - st[S_F_PITCH])
+    w = still_weight(c, forward_command)  # once: the pitch gain scale and the repetitive term
+    ps = c[B_PITCH_SCALE]
+    p_scale = ps + w * (c[B_PITCH_STILL] - ps) if w > 0.0 else ps
+    kp, kd, ki, dt, ilim, lo = c[B_KP], c[B_KD], c[B_KI], c[B_DT], c[B_ILIM], c[B_OLIM]
+    er, ep = st[S_F_ROLL] - roll_target, st[S_F_PITCH] - pitch_target
+    ur, st[S_I_ROLL] = pid_axis(er, roll_rate, st[S_I_ROLL], c[B_ROLL_SCALE], kp, kd, ki, dt, ilim, lo)
+    up, st[S_I_PITCH] = pid_axis(ep, pitch_rate, st[S_I_PITCH], p_scale, kp, kd, ki, dt, ilim, lo)
+    if gait_phase == gait_phase and c[B_REP_GAIN] > 0.0 and w > 0.0:
+        n = int(c[B_REP_BINS])
+        k = int(gait_phase * n) % n
+        j = (k - int(c[B_REP_LEAD])) % n  # the bin whose correction shaped this error
+        g, q, lim = c[B_REP_GAIN], c[B_REP_FORGET], c[B_REP_LIMIT]
+        ff[0, j] = clip(q * ff[0, j] + g * er, lim)
+        ff[1, j] = clip(q * ff[1, j] + g * ep, lim)
+        ur = clip(ur + w * ff[0, k], lo)
+        up = clip(up + w * ff[1, k], lo)
+    st[S_U_ROLL], st[S_U_PITCH] = ur, up
+    return ur, up
+
+
+def body_constants(cfg: BodyPIDConfig, dt: float, gait_period: float | None = None) -> np.ndarray:
+    """The constants vector ``(B_SIZE,)`` of :func:`body_update` for ``cfg`` at control period
+    ``dt`` (s); ``gait_period`` (s, default ``GaitConfig().period``) converts ``repetitive_lead`` to
+    table bins."""
+    dt = float(dt)
+    period = GaitConfig().period if gait_period is None else float(gait_period)
+    c = np.zeros(B_SIZE)
+    c[B_ALPHA] = dt / (cfg.filter_tau + dt)
+    c[B_KP], c[B_KD], c[B_KI], c[B_DT] = cfg.kp, cfg.kd, cfg.ki, dt
+    c[B_ILIM], c[B_OLIM] = cfg.integral_limit, cfg.output_limit
+    c[B_ROLL_SCALE], c[B_PITCH_SCALE], c[B_PITCH_STILL] = cfg.roll_scale, cfg.pitch_scale, cfg.pitch_scale_still
+    c[B_SCHED_VX] = cfg.pitch_schedule_vx
+    c[B_REP_GAIN], c[B_REP_FORGET], c[B_REP_LIMIT] = cfg.repetitive_gain, cfg.repetitive_forget, cfg.repetitive_limit
+    c[B_REP_BINS] = cfg.repetitive_bins
+    c[B_REP_LEAD] = round(cfg.repetitive_lead * cfg.repetitive_bins / period)
+    return c
 
 
 class BodyPID:
     """Two independent PIDs (roll, pitch) with the same gains (per-axis multipliers) plus the
     repetitive feedforward. Call :meth:`update` once per control period ``dt``; ``gait_period`` (s,
     default ``GaitConfig().period``) converts ``repetitive_lead`` to table bins; :meth:`reset`
-    clears the integrators, filters and the feedforward tables."""
+    clears the integrators, filters and the feedforward tables.
 
-    __slots__ = ("cfg", "dt", "alpha", "f_roll", "f_pitch", "i_roll", "i_pitch", "u_roll", "u_pitch", "_first",
-                 "ff_roll", "ff_pitch", "_lead_bins")
+    The numbers live in three arrays that the compiled controller step shares: ``constants``
+    (:func:`body_constants`), ``state (S_SIZE,)`` and ``ff (2, repetitive_bins)``; the attributes
+    ``f_roll``, ``i_roll``, ``u_roll`` (and pitch), ``ff_roll`` / ``ff_pitch`` read them."""
 
     def __init__(self, cfg: BodyPIDConfig, dt: float, gait_period: float | None = None):
         self.cfg = cfg
         self.dt = float(dt)
-        self.alpha = self.dt / (cfg.filter_tau + self.dt)
-        period = GaitConfig().period if gait_period is None else float(gait_period)
-        self._lead_bins = round(cfg.repetitive_lead * cfg.repetitive_bins / period)
+        self.constants = body_constants(cfg, dt, gait_period)
+        self.alpha = float(self.constants[B_ALPHA])
+        self._lead_bins = int(self.constants[B_REP_LEAD])
+        self.state = np.zeros(S_SIZE)
+        self.ff = np.zeros((2, cfg.repetitive_bins))
         self.reset()
 
     def reset(self) -> None:
-        self.f_roll = self.f_pitch = 0.0
-        self.i_roll = self.i_pitch = 0.0  # integral contributions ki·∫e (rad)
-        self.u_roll = self.u_pitch = 0.0
-        n = self.cfg.repetitive_bins
-        self.ff_roll, self.ff_pitch = [0.0] * n, [0.0] * n  # phase-indexed feedforward (rad)
-        self._first = True
+        self.state[:] = 0.0  # filters, integral contributions ki·∫e (rad), outputs
+        self.state[S_FIRST] = 1.0
+        self.ff[:] = 0.0  # phase-indexed feedforward (rad)
 
-    def _axis(self, e: float, rate: float, integ: float, scale: float = 1.0) -> tuple[float, float]:
-        c = self.cfg
-        p_d = scale * (c.kp * e + c.kd * rate)
-        new_i = _clip(integ + scale * c.ki * e * self.dt, c.integral_limit)
-        u = p_d + new_i
-        lim = c.output_limit
-        if (u > lim and e > 0.0) or (u < -lim and e < 0.0):
-            new_i = integ  # saturated: do not integrate further in that direction
-            u = p_d + new_i
-        return _clip(u, lim), new_i
+    f_roll = property(lambda self: float(self.state[S_F_ROLL]))
+    f_pitch = property(lambda self: float(self.state[S_F_PITCH]))
+    i_roll = property(lambda self: float(self.state[S_I_ROLL]))
+    i_pitch = property(lambda self: float(self.state[S_I_PITCH]))
+    u_roll = property(lambda self: float(self.state[S_U_ROLL]))
+    u_pitch = property(lambda self: float(self.state[S_U_PITCH]))
+    ff_roll = property(lambda self: self.ff[0])
+    ff_pitch = property(lambda self: self.ff[1])
 
     def update(self, roll: float, pitch: float, roll_rate: float, pitch_rate: float,
                roll_target: float = 0.0, pitch_target: float = 0.0,
@@ -92,37 +177,16 @@ class BodyPID:
         commanded) schedules the pitch gains and the repetitive term (see :meth:`still_weight`);
         ``None`` = no scheduling (``pitch_scale``, no repetitive term). ``gait_phase`` in [0, 1)
         (fraction of the gait period) indexes the repetitive feedforward; ``None`` = off."""
-        if self._first:
-            self.f_roll, self.f_pitch, self._first = roll, pitch, False
-        a = self.alpha
-        self.f_roll += a * (roll - self.f_roll)
-        self.f_pitch += a * (pitch - self.f_pitch)
-        c = self.cfg
-        w = self.still_weight(forward_command)  # once: pitch_gain_scale and the repetitive term
-        p_scale = c.pitch_scale + w * (c.pitch_scale_still - c.pitch_scale) if w > 0.0 else c.pitch_scale
-        self.u_roll, self.i_roll = self._axis(self.f_roll - roll_target, roll_rate, self.i_roll, c.roll_scale)
-        self.u_pitch, self.i_pitch = self._axis(self.f_pitch - pitch_target, pitch_rate, self.i_pitch, p_scale)
-        if gait_phase is not None and c.repetitive_gain > 0.0:
-            if w > 0.0:
-                n = c.repetitive_bins
-                k = int(gait_phase * n) % n
-                j = (k - self._lead_bins) % n  # the bin whose correction shaped this error
-                g, q, lim = c.repetitive_gain, c.repetitive_forget, c.repetitive_limit
-                er, ep = self.f_roll - roll_target, self.f_pitch - pitch_target
-                self.ff_roll[j] = _clip(q * self.ff_roll[j] + g * er, lim)
-                self.ff_pitch[j] = _clip(q * self.ff_pitch[j] + g * ep, lim)
-                lo = c.output_limit
-                self.u_roll = _clip(self.u_roll + w * self.ff_roll[k], lo)
-                self.u_pitch = _clip(self.u_pitch + w * self.ff_pitch[k], lo)
-        return self.u_roll, self.u_pitch
+        nan = float("nan")
+        return body_update(self.constants, self.state, self.ff, float(roll), float(pitch), float(roll_rate),
+                           float(pitch_rate), float(roll_target), float(pitch_target),
+                           nan if forward_command is None else float(forward_command),
+                           nan if gait_phase is None else float(gait_phase))
 
     def still_weight(self, forward_command: float | None) -> float:
         """Weight in [0, 1] of the "still" (zero forward command) gains: ``1 − |vx| /
         pitch_schedule_vx`` clipped at 0; 0 for ``None``."""
-        if forward_command is None:
-            return 0.0
-        w = 1.0 - abs(forward_command) / self.cfg.pitch_schedule_vx
-        return w if w > 0.0 else 0.0
+        return still_weight(self.constants, float("nan") if forward_command is None else float(forward_command))
 
     def pitch_gain_scale(self, forward_command: float | None) -> float:
         """Pitch gain multiplier for a forward command (m/s): ``pitch_scale_still`` at 0,
@@ -133,6 +197,7 @@ class BodyPID:
         return c.pitch_scale + w * (c.pitch_scale_still - c.pitch_scale) if w > 0.0 else c.pitch_scale
 
 
+@jit
 def tilt_matrix(u_roll: float, u_pitch: float) -> tuple[float, ...]:
     """Row-major 3×3 ``R_y(u_pitch) · R_x(u_roll)`` as a 9-tuple."""
     cr, sr, cp, sp = cos(u_roll), sin(u_roll), cos(u_pitch), sin(u_pitch)

@@ -18,29 +18,47 @@
 4. Joint layer (:mod:`quadgsl.control.kinematics`): closed-form IK → 12 joint angles clipped to the
    joint ranges. ``last_reachable`` tells whether every target was reachable.
 
-The hot path is pure-Python scalar math (no numpy temporaries, constants unpacked once per call,
-the IK inlined per leg with its geometry precomputed): ~30 µs per call on this machine.
+The hot path, :func:`control_step`, is compiled with numba (:mod:`quadgsl.control._jit`): one
+call per period runs all three layers on the controller's state arrays (the body layer's
+:func:`~quadgsl.control.body.body_update`, the leg layer's
+:func:`~quadgsl.control.gait.swing_profile`, the joint layer's
+:func:`~quadgsl.control.kinematics.ik_core`: the same functions the layers expose alone). ~3 µs
+per call instead of ~30 µs as plain Python (``benchmarks/bench_fullstack.py`` splits a period's
+cost); ``control_step.py_func`` is the same source run by Python.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from math import pi, sin
-from types import SimpleNamespace
 
 import numpy as np
 
 from quadgsl import QuadgslError
-from quadgsl.control.body import BodyPID, tilt_matrix
+from quadgsl.control._jit import jit
+from quadgsl.control.body import BodyPID, body_update, tilt_matrix
 from quadgsl.control.config import ControllerConfig
-from quadgsl.control.gait import TROT_OFFSETS, leg_phase, swing_profile
-from quadgsl.control.kinematics import LegKinematics, scalar_leg_ik
+from quadgsl.control.gait import TROT_OFFSETS, swing_profile
+from quadgsl.control.kinematics import LegKinematics, ik_core, ik_geometry
 from quadgsl.robot.params import DEFAULT_PARAMS, RobotParams
 
-__all__ = ["RobotState", "Controller", "check_command"]
+__all__ = ["RobotState", "Controller", "check_command", "control_step"]
 
 #: Index of each leg's diagonal pair (0: phase offset 0, 1: offset 0.5), from TROT_OFFSETS.
 _PAIR = tuple(0 if o == 0.0 else 1 for o in TROT_OFFSETS)
+
+# Layout of the controller's constants vector (``Controller.constants``).
+(K_PERIOD, K_DUTY, K_SWING_FRAC, K_T_STANCE, K_SWING_HEIGHT, K_DEPTH, K_MAX_HALF, K_LIM_TD, K_KV, K_CLIP_FB,
+ K_ALPHA_V, K_SPEED_KI, K_SPEED_LIM, K_SPEED_LIM_Y, K_SPEED_LIM_WZ, K_HFRAC, K_SLEW, K_SLEW_Y, K_SLEW_WZ, K_DT,
+ K_SIZE) = range(21)
+# ... of the per-leg geometry rows (``Controller.legs``, (4, L_SIZE))
+(L_RX, L_RY, L_RZ, L_PAIR, L_HX, L_HY, L_HZ, L_SIDE, L_SIZE) = range(9)
+# ... of the per-leg state rows (``Controller.leg_state``, (4, LS_SIZE)): stance flag (1/0) and the
+# current / touchdown / lift-off horizontal foot offsets from the reference point
+(LS_STANCE, LS_OFF_X, LS_OFF_Y, LS_TD_X, LS_TD_Y, LS_LO_X, LS_LO_Y, LS_SIZE) = range(8)
+# ... of the command state (``Controller.command_state``): slew-limited command, low-passed
+# measured (vx, vy, wz), integral speed correction
+(C_CMD, C_VF, C_SI, C_SIZE) = (0, 3, 6, 9)
 
 
 @dataclass
@@ -75,9 +93,114 @@ def check_command(command, config: ControllerConfig) -> tuple[float, float, floa
     return vx, vy, wz
 
 
+@jit
+def control_step(t: float, roll: float, pitch: float, gyro: np.ndarray, velocity: np.ndarray, c0: float,
+                 c1: float, c2: float, body_on: bool, k: np.ndarray, legs: np.ndarray, cs: np.ndarray,
+                 ls: np.ndarray, feet: np.ndarray, q: np.ndarray, ikg: np.ndarray, bc: np.ndarray,
+                 bs: np.ndarray, ff: np.ndarray) -> bool:
+    """One control period of the three layers (module docstring), compiled. Inputs: time ``t`` (s),
+    IMU roll/pitch (rad), ``gyro (3,)`` (rad/s) and ``velocity (3,)`` (m/s, trunk frame), the
+    command ``(c0, c1, c2)`` = (vx, vy, wz), ``body_on``. Constants: ``k (K_SIZE,)``, ``legs (4,
+    L_SIZE)``, ``ikg`` (:func:`ik_geometry`), ``bc`` (:func:`body_constants`). State, updated in
+    place: ``cs (C_SIZE,)``, ``ls (4, LS_SIZE)``, the body PID's ``bs`` and ``ff``. Outputs: ``feet
+    (4, 3)`` foot targets (trunk frame) and ``q (12,)`` servo targets. Returns whether every target
+    was reachable within the joint ranges."""
+    period, duty, swing_frac, t_st = k[K_PERIOD], k[K_DUTY], k[K_SWING_FRAC], k[K_T_STANCE]
+    h_sw, depth, Lmax, lim_td = k[K_SWING_HEIGHT], k[K_DEPTH], k[K_MAX_HALF], k[K_LIM_TD]
+    kv, clip_fb, a, speed_ki, hfrac = k[K_KV], k[K_CLIP_FB], k[K_ALPHA_V], k[K_SPEED_KI], k[K_HFRAC]
+    # slew-rate limit of the command in force
+    cmd = (c0, c1, c2)
+    for j in range(3):
+        sj = k[K_SLEW + j]
+        e = cmd[j] - cs[C_CMD + j]
+        cs[C_CMD + j] += sj if e > sj else (-sj if e < -sj else e)
+    # velocity estimate, low-passed
+    cs[C_VF] += a * (velocity[0] - cs[C_VF])
+    cs[C_VF + 1] += a * (velocity[1] - cs[C_VF + 1])
+    cs[C_VF + 2] += a * (gyro[2] - cs[C_VF + 2])
+    vx, vy, wz = cs[C_CMD], cs[C_CMD + 1], cs[C_CMD + 2]
+    # integral speed correction against slip (added to the stance speed)
+    if speed_ki > 0.0:
+        g_dt = speed_ki * k[K_DT]
+        for j in range(3):
+            lim = k[K_SPEED_LIM + j]
+            v = cs[C_SI + j] + g_dt * (cs[C_CMD + j] - cs[C_VF + j])
+            cs[C_SI + j] = lim if v > lim else (-lim if v < -lim else v)
+    svx, svy, swz = vx + cs[C_SI], vy + cs[C_SI + 1], wz + cs[C_SI + 2]
+    R0 = R1 = R2 = R3 = R4 = R5 = R6 = R7 = R8 = 0.0
+    if body_on:
+        ur, up = body_update(bc, bs, ff, roll, pitch, gyro[0], gyro[1], 0.0, 0.0, vx, (t % period) / period)
+        R0, R1, R2, R3, R4, R5, R6, R7, R8 = tilt_matrix(ur, up)
+    half_t = 0.5 * t_st
+    g_fb = half_t + kv  # Raibert feedback gain on (v - v_des): (T_st/2)·v + kv·(v − v_des)
+    # the diagonal pairs share their phase (gait.leg_phase) and their swing profile
+    tp = t / period
+    phi0, phi1 = (tp + 0.0) % 1.0, (tp + 0.5) % 1.0
+    st0, st1 = phi0 < duty, phi1 < duty
+    s0 = phi0 / duty if st0 else (phi0 - duty) / swing_frac
+    s1 = phi1 / duty if st1 else (phi1 - duty) / swing_frac
+    u0, w0 = swing_profile(s0) if not st0 else (0.0, 0.0)
+    u1, w1 = swing_profile(s1) if not st1 else (0.0, 0.0)
+    mx, my = cs[C_VF], cs[C_VF + 1]
+    ok = True
+    for i in range(4):
+        rx, ry, rz, hpx, hpy, hpz, side = (legs[i, L_RX], legs[i, L_RY], legs[i, L_RZ], legs[i, L_HX],
+                                           legs[i, L_HY], legs[i, L_HZ], legs[i, L_SIDE])
+        first = legs[i, L_PAIR] == 0.0
+        in_stance, s = (st0, s0) if first else (st1, s1)
+        if in_stance:
+            if ls[i, LS_STANCE] == 0.0:  # touchdown
+                ls[i, LS_TD_X], ls[i, LS_TD_Y], ls[i, LS_STANCE] = ls[i, LS_OFF_X], ls[i, LS_OFF_Y], 1.0
+            # leg velocity v + w × r with the slip-corrected command; half stride L = v·T_st/2
+            hx, hy = half_t * (svx - swz * ry), half_t * (svy + swz * rx)
+            n2 = hx * hx + hy * hy
+            if n2 > Lmax * Lmax:
+                f = Lmax / n2**0.5
+                hx, hy = hx * f, hy * f
+            # stance_point: centre td − L, x = centre + L(1 − 2s), z = −δ sin(πs)
+            k2 = 2.0 * s
+            ox, oy, oz = ls[i, LS_TD_X] - hx * k2, ls[i, LS_TD_Y] - hy * k2, -depth * sin(pi * s)
+        else:
+            if ls[i, LS_STANCE] != 0.0:  # lift-off
+                ls[i, LS_LO_X], ls[i, LS_LO_Y], ls[i, LS_STANCE] = ls[i, LS_OFF_X], ls[i, LS_OFF_Y], 0.0
+            # Raibert touchdown (gait.raibert_touchdown): desired leg velocity from the command;
+            # measured from the velocity estimate with the commanded yaw part (the gyro's yaw rate
+            # swings at the gait frequency and would jitter every touchdown)
+            dvx, dvy = vx - wz * ry, vy + wz * rx
+            ex, ey = g_fb * ((mx - wz * ry) - dvx), g_fb * ((my + wz * rx) - dvy)
+            ex = clip_fb if ex > clip_fb else (-clip_fb if ex < -clip_fb else ex)
+            ey = clip_fb if ey > clip_fb else (-clip_fb if ey < -clip_fb else ey)
+            px, py = half_t * dvx + ex, half_t * dvy + ey
+            n2 = px * px + py * py
+            if n2 > lim_td * lim_td:
+                f = lim_td / n2**0.5
+                px, py = px * f, py * f
+            u, w = (u0, w0) if first else (u1, w1)
+            lx, ly = ls[i, LS_LO_X], ls[i, LS_LO_Y]
+            ox, oy, oz = lx + (px - lx) * u, ly + (py - ly) * u, h_sw * w
+        ls[i, LS_OFF_X], ls[i, LS_OFF_Y] = ox, oy
+        fx, fy, fz = rx + ox, ry + oy, rz + oz
+        if body_on:
+            rx_ = R0 * fx + R1 * fy + R2 * fz
+            ry_ = R3 * fx + R4 * fy + R5 * fz
+            fz = R6 * fx + R7 * fy + R8 * fz
+            fx, fy = fx + hfrac * (rx_ - fx), fy + hfrac * (ry_ - fy)
+        feet[i, 0], feet[i, 1], feet[i, 2] = fx, fy, fz
+        # joint layer: IK clipped to the joint ranges
+        qa, qh, qk, r = ik_core(fx - hpx, fy - hpy, fz - hpz, side, ikg)
+        ok = ok and r
+        q[3 * i], q[3 * i + 1], q[3 * i + 2] = qa, qh, qk
+    return ok
+
+
 class Controller:
     """Stateful three-layer controller; see the module docstring. Each layer is also usable alone
-    (``gait`` functions, :class:`BodyPID`, :class:`LegKinematics`)."""
+    (``gait`` functions, :class:`BodyPID`, :class:`LegKinematics`).
+
+    Its numbers live in arrays that :func:`control_step` reads and updates: ``constants``,
+    ``legs``, ``command_state``, ``leg_state``, ``feet (4, 3)``, ``q (12,)`` and the body PID's;
+    ``cmd``, ``v_f``, ``speed_i`` (3,), ``off``, ``td``, ``lo`` (4, 2) are views of them and
+    ``stance`` (4,) bool a copy."""
 
     def __init__(self, config: ControllerConfig | None = None, robot_params: RobotParams | None = None,
                  body_control: bool = True):
@@ -92,41 +215,54 @@ class Controller:
             (float(h[0] + f * g.foot_x_offset), float(h[1] + s * g.foot_y_offset), float(h[2] - g.body_height))
             for h, f, s in zip(self.kin.hips, self.kin.front, self.kin.side)
         ]
-        self._hips = [tuple(float(v) for v in h) for h in self.kin.hips]
-        self._side = [float(s) for s in self.kin.side]
         # joint ranges of the model, the knee further limited by config.joint (never straight)
-        self._qmin = [float(v) for v in self.kin.q_min]
-        self._qmax = [float(v) for v in self.kin.q_max]
-        self._qmin[2] = max(self._qmin[2], c.joint.knee_min)
-        self._qmax[2] = min(self._qmax[2], c.joint.knee_max)
+        qmin = [float(v) for v in self.kin.q_min]
+        qmax = [float(v) for v in self.kin.q_max]
+        qmin[2] = max(qmin[2], c.joint.knee_min)
+        qmax[2] = min(qmax[2], c.joint.knee_max)
         #: the IK clipped to those ranges (``reachable`` False where clipped)
-        self._ik = scalar_leg_ik(self.kin.l1, self.kin.l2, self.kin.d, tuple(self._qmin), tuple(self._qmax))
+        self.ik_geometry = ik_geometry(self.kin.l1, self.kin.l2, self.kin.d, tuple(qmin), tuple(qmax))
         self.body = BodyPID(c.body, self.dt, g.period)
-        lim = c.limits
-        self._slew_steps = (lim.max_accel * self.dt, lim.max_accel * self.dt, lim.max_yaw_accel * self.dt)
-        rb, st = c.raibert, c.stance
-        # the hot loop's constants, unpacked once per step (fewer attribute lookups)
-        self._k = (
-            g.period, g.duty, 1.0 - g.duty, c.t_stance, g.swing_height, st.depth, st.max_half_stride,
-            st.max_half_stride + rb.max_offset, rb.kv, rb.max_offset, self.dt / (rb.velocity_filter + self.dt),
-            rb.speed_gain_ki, (rb.speed_correction_limit, rb.speed_correction_limit, rb.yaw_correction_limit),
-            c.body.horizontal_fraction)
-        #: per leg: (index, reference point, diagonal pair, hip, side) for the control loop
-        self._legs = tuple((i, *self.ref[i], _PAIR[i], *self._hips[i], self._side[i]) for i in range(4))
+        lim, rb, st = c.limits, c.raibert, c.stance
+        k = np.zeros(K_SIZE)
+        k[K_PERIOD], k[K_DUTY], k[K_SWING_FRAC], k[K_T_STANCE] = g.period, g.duty, 1.0 - g.duty, c.t_stance
+        k[K_SWING_HEIGHT], k[K_DEPTH], k[K_MAX_HALF] = g.swing_height, st.depth, st.max_half_stride
+        k[K_LIM_TD], k[K_KV], k[K_CLIP_FB] = st.max_half_stride + rb.max_offset, rb.kv, rb.max_offset
+        k[K_ALPHA_V], k[K_SPEED_KI] = self.dt / (rb.velocity_filter + self.dt), rb.speed_gain_ki
+        k[K_SPEED_LIM : K_SPEED_LIM_WZ + 1] = (rb.speed_correction_limit, rb.speed_correction_limit,
+                                               rb.yaw_correction_limit)
+        k[K_HFRAC], k[K_DT] = c.body.horizontal_fraction, self.dt
+        k[K_SLEW : K_SLEW_WZ + 1] = (lim.max_accel * self.dt, lim.max_accel * self.dt, lim.max_yaw_accel * self.dt)
+        self.constants = k
+        self.legs = np.array([(*self.ref[i], _PAIR[i], *self.kin.hips[i], self.kin.side[i]) for i in range(4)],
+                             dtype=float)
+        self.command_state = np.zeros(C_SIZE)
+        self.leg_state = np.zeros((4, LS_SIZE))
+        self.feet = np.zeros((4, 3))
         self.q = np.zeros(12)
+        self.cmd = self.command_state[C_CMD : C_CMD + 3]  # slew-limited command in force
+        self.v_f = self.command_state[C_VF : C_VF + 3]  # low-passed measured (vx, vy, wz)
+        self.speed_i = self.command_state[C_SI : C_SI + 3]
+        self.off = self.leg_state[:, LS_OFF_X : LS_OFF_Y + 1]  # current horizontal foot offset from ref
+        self.td = self.leg_state[:, LS_TD_X : LS_TD_Y + 1]  # touchdown offset of the current stance
+        self.lo = self.leg_state[:, LS_LO_X : LS_LO_Y + 1]  # lift-off offset of the current swing
+        b = self.body
+        self._arrays = (self.constants, self.legs, self.command_state, self.leg_state, self.feet, self.q,
+                        self.ik_geometry, b.constants, b.state, b.ff)
         self.reset()
+
+    @property
+    def stance(self) -> np.ndarray:
+        """``(4,)`` bool: whether each leg is in stance."""
+        return self.leg_state[:, LS_STANCE] != 0.0
 
     def reset(self) -> None:
         """Back to standing: feet at the reference points, integrators cleared, command zero."""
         self.body.reset()
-        self.cmd = [0.0, 0.0, 0.0]  # slew-limited command in force
-        self.v_f = [0.0, 0.0, 0.0]  # low-passed measured (vx, vy, wz)
-        self.stance = [True] * 4
-        self.off = [[0.0, 0.0] for _ in range(4)]  # current horizontal foot offset from ref
-        self.td = [[0.0, 0.0] for _ in range(4)]  # touchdown offset of the current stance
-        self.lo = [[0.0, 0.0] for _ in range(4)]  # lift-off offset of the current swing
-        self.feet = [list(r) for r in self.ref]
-        self.speed_i = [0.0, 0.0, 0.0]
+        self.command_state[:] = 0.0
+        self.leg_state[:] = 0.0
+        self.leg_state[:, LS_STANCE] = 1.0
+        self.feet[:] = self.ref
         self.last_reachable = True
         self.t_last = None
         self._ik_into(self.ref)
@@ -135,11 +271,11 @@ class Controller:
     def _ik_into(self, feet) -> bool:
         ok = True
         q = self.q
-        ik = self._ik
         for i in range(4):
-            hx, hy, hz = self._hips[i]
+            hx, hy, hz = self.legs[i, L_HX : L_HZ + 1]
             fx, fy, fz = feet[i]
-            a, h, k, r = ik(fx - hx, fy - hy, fz - hz, self._side[i])
+            a, h, k, r = ik_core(float(fx - hx), float(fy - hy), float(fz - hz), float(self.legs[i, L_SIDE]),
+                                 self.ik_geometry)
             ok = ok and r
             j = 3 * i
             q[j], q[j + 1], q[j + 2] = a, h, k
@@ -149,113 +285,15 @@ class Controller:
     # ------------------------------------------------------------------ the step
     def step(self, t: float, state: RobotState, command) -> np.ndarray:
         """Servo targets ``(12,)`` (``data.ctrl`` order; a buffer reused between calls) for time
-        ``t`` (s), estimated ``state`` and body-frame command ``(vx, vy, wz)``."""
-        (period, duty, swing_frac, t_st, h_sw, depth, Lmax, lim_td, kv, clip_fb, a, speed_ki, speed_lims,
-         hfrac) = self._k
-        # slew-rate limit of the command in force (_slew, inlined)
-        cmd = self.cmd
-        s0, s1, s2 = self._slew_steps
+        ``t`` (s), estimated ``state`` and body-frame command ``(vx, vy, wz)``. ``state.gyro`` and
+        ``state.velocity`` are float64 arrays (3,)."""
         c0, c1, c2 = command
-        e = c0 - cmd[0]
-        cmd[0] += s0 if e > s0 else (-s0 if e < -s0 else e)
-        e = c1 - cmd[1]
-        cmd[1] += s1 if e > s1 else (-s1 if e < -s1 else e)
-        e = c2 - cmd[2]
-        cmd[2] += s2 if e > s2 else (-s2 if e < -s2 else e)
-        # velocity estimate, low-passed
-        mvx, mvy, _ = state.velocity.tolist()
-        g0, g1, g2 = state.gyro.tolist()
-        vf = self.v_f
-        vf[0] += a * (mvx - vf[0])
-        vf[1] += a * (mvy - vf[1])
-        vf[2] += a * (g2 - vf[2])
-        vx, vy, wz = cmd
-        # integral speed correction against slip (added to the stance speed)
-        si = self.speed_i
-        if speed_ki > 0.0:
-            g_dt = speed_ki * self.dt
-            for j in range(3):
-                lim = speed_lims[j]
-                v = si[j] + g_dt * (cmd[j] - vf[j])
-                si[j] = lim if v > lim else (-lim if v < -lim else v)
-        svx, svy, swz = vx + si[0], vy + si[1], wz + si[2]
-        if self.body_control:
-            ur, up = self.body.update(state.roll, state.pitch, g0, g1,
-                                      forward_command=vx, gait_phase=(t % period) / period)
-            R0, R1, R2, R3, R4, R5, R6, R7, R8 = tilt_matrix(ur, up)
-            tilt = True
-        else:
-            tilt = False
-        half_t = 0.5 * t_st
-        g_fb = half_t + kv  # Raibert feedback gain on (v - v_des): (T_st/2)·v + kv·(v − v_des)
-        # the diagonal pairs share their phase (gait.leg_phase, inlined) and their swing profile
-        tp = t / period
-        phi0, phi1 = (tp + 0.0) % 1.0, (tp + 0.5) % 1.0
-        ph = ((True, phi0 / duty) if phi0 < duty else (False, (phi0 - duty) / swing_frac),
-              (True, phi1 / duty) if phi1 < duty else (False, (phi1 - duty) / swing_frac))
-        prof = [None, None]
-        feet, offs, tds, los, stance, q = self.feet, self.off, self.td, self.lo, self.stance, self.q
-        mx, my = vf[0], vf[1]
-        ik = self._ik
-        ok = True
-        for i, rx, ry, rz, pair, hpx, hpy, hpz, side in self._legs:
-            in_stance, s = ph[pair]
-            off = offs[i]
-            if in_stance:
-                td = tds[i]
-                if not stance[i]:  # touchdown
-                    td[0], td[1] = off
-                    stance[i] = True
-                # leg velocity v + w × r with the slip-corrected command; half stride L = v·T_st/2
-                hx, hy = half_t * (svx - swz * ry), half_t * (svy + swz * rx)
-                n2 = hx * hx + hy * hy
-                if n2 > Lmax * Lmax:
-                    f = Lmax / n2**0.5
-                    hx, hy = hx * f, hy * f
-                # stance_point: centre td − L, x = centre + L(1 − 2s), z = −δ sin(πs)
-                k2 = 2.0 * s
-                ox, oy, oz = td[0] - hx * k2, td[1] - hy * k2, -depth * sin(pi * s)
-            else:
-                lo = los[i]
-                if stance[i]:  # lift-off
-                    lo[0], lo[1] = off
-                    stance[i] = False
-                # Raibert touchdown (raibert_touchdown, inlined): desired leg velocity from the
-                # command; measured from the velocity estimate with the commanded yaw part (the
-                # gyro's yaw rate swings at the gait frequency and would jitter every touchdown)
-                dvx, dvy = vx - wz * ry, vy + wz * rx
-                ex, ey = g_fb * ((mx - wz * ry) - dvx), g_fb * ((my + wz * rx) - dvy)
-                ex = clip_fb if ex > clip_fb else (-clip_fb if ex < -clip_fb else ex)
-                ey = clip_fb if ey > clip_fb else (-clip_fb if ey < -clip_fb else ey)
-                px, py = half_t * dvx + ex, half_t * dvy + ey
-                n2 = px * px + py * py
-                if n2 > lim_td * lim_td:
-                    f = lim_td / n2**0.5
-                    px, py = px * f, py * f
-                pr = prof[pair]
-                if pr is None:
-                    pr = prof[pair] = swing_profile(s)
-                u, w = pr
-                lx, ly = lo
-                ox, oy, oz = lx + (px - lx) * u, ly + (py - ly) * u, h_sw * w
-            off[0], off[1] = ox, oy
-            fx, fy, fz = rx + ox, ry + oy, rz + oz
-            if tilt:
-                rx_ = R0 * fx + R1 * fy + R2 * fz
-                ry_ = R3 * fx + R4 * fy + R5 * fz
-                fz = R6 * fx + R7 * fy + R8 * fz
-                fx, fy = fx + hfrac * (rx_ - fx), fy + hfrac * (ry_ - fy)
-            f3 = feet[i]
-            f3[0], f3[1], f3[2] = fx, fy, fz
-            # joint layer (_ik_into, inlined for the loop): IK clipped to the joint ranges
-            qa, qh, qk, r = ik(fx - hpx, fy - hpy, fz - hpz, side)
-            ok = ok and r
-            j = 3 * i
-            q[j], q[j + 1], q[j + 2] = qa, qh, qk
-        self.last_reachable = ok
+        self.last_reachable = control_step(float(t), float(state.roll), float(state.pitch), state.gyro,
+                                           state.velocity, float(c0), float(c1), float(c2), self.body_control,
+                                           *self._arrays)
         self.t_last = t
         return self.q
 
     def foot_targets(self) -> np.ndarray:
         """``(4, 3)`` foot targets (trunk frame) of the last step."""
-        return np.array(self.feet)
+        return self.feet.copy()

@@ -1,7 +1,7 @@
 """Leg layer: trot timing, the 12-point Bezier swing, the sinusoidal stance and Raibert stepping.
 
-Pure functions (no state beyond what is passed in), scalar fast paths for the control loop and
-numpy versions for tests/plots.
+Pure functions (no state beyond what is passed in), scalar fast paths for the control loop (
+:func:`swing_profile` is compiled, :mod:`quadgsl.control._jit`) and numpy versions for tests/plots.
 
 * Phase: leg ``i`` has phase ``phi_i = (t / period + offset_i) mod 1`` with the trot offsets
   (FL, FR, RL, RR) = (0, 0.5, 0.5, 0). ``phi < duty`` is stance with progress ``s = phi / duty``;
@@ -26,6 +26,8 @@ from __future__ import annotations
 from math import comb, pi, sin
 
 import numpy as np
+
+from quadgsl.control._jit import jit
 
 __all__ = [
     "TROT_OFFSETS",
@@ -76,6 +78,7 @@ assert len(_PX) == len(_PZ) == 12  # swing_profile's unrolled Horner
 APEX_FACTOR = float(bezier(np.linspace(0.0, 1.0, 4001), BEZIER_Z).max())
 
 
+@jit
 def swing_profile(s: float) -> tuple[float, float]:
     """``(u, w)`` at swing progress ``s`` in [0, 1]: ``u`` goes 0 → 1 (lift-off → touchdown,
     overshooting to −0.25 and 1.25 as the table's ±1.5 do) and ``w`` is the height in units of the

@@ -32,14 +32,16 @@ from math import acos, atan2, cos, sin, sqrt
 
 import numpy as np
 
+from quadgsl.control._jit import jit
 from quadgsl.robot.params import DEFAULT_PARAMS, LEGS, RobotParams, leg_signs
 
-__all__ = ["LegKinematics", "leg_fk", "leg_ik", "leg_ik_scalar", "scalar_leg_ik"]
+__all__ = ["LegKinematics", "leg_fk", "leg_ik", "leg_ik_scalar", "scalar_leg_ik", "ik_core", "ik_geometry"]
 
 #: Margin (m) kept from the fully folded leg when a target is clamped (avoids D = 0).
 _REACH_MARGIN = 1e-6
 #: Tolerance (m²) on the reachability test, for targets computed by FK in floating point.
 _TOL = 1e-12
+_PI, _TWO_PI = 3.141592653589793, 6.283185307179586
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -90,63 +92,88 @@ def leg_ik(
 def leg_ik_scalar(
     x: float, y: float, z: float, side: float, l1: float, l2: float, d: float
 ) -> tuple[float, float, float, bool]:
-    """Scalar fast path of :func:`leg_ik` for one leg (pure ``math``: ~15x faster than numpy on
-    4 legs): ``(abduction, hip, knee, reachable)``. The control loop calls
+    """Scalar fast path of :func:`leg_ik` for one leg (the compiled :func:`ik_core`):
+    ``(abduction, hip, knee, reachable)``. The control loop calls
     :func:`scalar_leg_ik` ``(l1, l2, d)`` once and then the returned function (same results)."""
     return scalar_leg_ik(l1, l2, d)(x, y, z, side)
+
+
+# Layout of the IK geometry vector (``ik_geometry``) that the compiled :func:`ik_core` reads.
+(G_DD, G_REACH_HI, G_REACH_LO, G_D_LO, G_DMAX, G_L1, G_L2, G_L1SQ, G_L2SQ, G_DEN, G_D, G_LIMITED,
+ G_AMIN, G_HMIN, G_KMIN, G_AMAX, G_HMAX, G_KMAX, G_SIZE) = range(19)
+
+
+def ik_geometry(l1: float, l2: float, d: float, q_min: tuple[float, float, float] | None = None,
+                q_max: tuple[float, float, float] | None = None) -> np.ndarray:
+    """The constants ``(G_SIZE,)`` of :func:`ik_core` for legs of thigh ``l1``, shank ``l2`` and
+    lateral offset ``d`` (m), with joint limits ``q_min``, ``q_max`` (abduction, hip, knee; rad)
+    or none."""
+    g = np.zeros(G_SIZE)
+    dmin, dmax = abs(l1 - l2), l1 + l2
+    g[G_DD], g[G_REACH_HI], g[G_REACH_LO] = d * d, dmax * dmax + _TOL, dmin * dmin - _TOL
+    g[G_D_LO], g[G_DMAX] = dmin + _REACH_MARGIN, dmax
+    g[G_L1], g[G_L2], g[G_L1SQ], g[G_L2SQ], g[G_DEN], g[G_D] = l1, l2, l1 * l1, l2 * l2, 2.0 * l1 * l2, d
+    if q_min is not None and q_max is not None:
+        g[G_LIMITED] = 1.0
+        g[G_AMIN : G_KMIN + 1], g[G_AMAX : G_KMAX + 1] = q_min, q_max
+    return g
+
+
+@jit
+def ik_core(x: float, y: float, z: float, side: float, g: np.ndarray) -> tuple[float, float, float, bool]:
+    """Closed-form IK of one leg (module docstring): ``(abduction, hip, knee, reachable)`` for the
+    foot ``(x, y, z)`` in the leg frame, ``side`` +1 left / −1 right, geometry ``g``
+    (:func:`ik_geometry`; with limits the angles are clipped to them and ``reachable`` is False
+    where a limit clipped). Compiled: the control loop's IK."""
+    ok = True
+    L2 = y * y + z * z - g[G_DD]
+    if L2 < -_TOL:
+        ok = False
+    L = sqrt(L2) if L2 > 0.0 else 0.0
+    a = atan2(z, y) - atan2(-L, side * g[G_D])
+    D2 = x * x + L * L
+    if D2 > g[G_REACH_HI] or D2 < g[G_REACH_LO]:
+        ok = False
+        D = sqrt(D2)
+        Dc = min(max(D, g[G_D_LO]), g[G_DMAX])
+        sc = Dc / max(D, 1e-12)
+        x, L, D2 = x * sc, L * sc, Dc * Dc
+    l1, l2 = g[G_L1], g[G_L2]
+    c = (D2 - g[G_L1SQ] - g[G_L2SQ]) / g[G_DEN]
+    c = 1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)
+    k = -acos(c)
+    h = atan2(-x, L) - atan2(l2 * sin(k), l1 + l2 * cos(k))
+    # wrap to (-pi, pi]
+    if a > _PI:
+        a -= _TWO_PI
+    elif a <= -_PI:
+        a += _TWO_PI
+    if h > _PI:
+        h -= _TWO_PI
+    elif h <= -_PI:
+        h += _TWO_PI
+    if g[G_LIMITED] != 0.0:
+        amin, hmin, kmin, amax, hmax, kmax = g[G_AMIN], g[G_HMIN], g[G_KMIN], g[G_AMAX], g[G_HMAX], g[G_KMAX]
+        if a < amin or a > amax or h < hmin or h > hmax or k < kmin or k > kmax:
+            ok = False
+            a = amin if a < amin else (amax if a > amax else a)
+            h = hmin if h < hmin else (hmax if h > hmax else h)
+            k = kmin if k < kmin else (kmax if k > kmax else k)
+    return a, h, k, ok
 
 
 @lru_cache(maxsize=16)
 def scalar_leg_ik(l1: float, l2: float, d: float, q_min: tuple[float, float, float] | None = None,
                   q_max: tuple[float, float, float] | None = None):
     """``ik(x, y, z, side) -> (abduction, hip, knee, reachable)`` for legs of thigh ``l1``, shank
-    ``l2`` and lateral offset ``d`` (m): :func:`leg_ik_scalar` with the geometry's constants computed
-    once (the control loop's IK; ``x, y, z`` in the leg frame, ``side`` +1 left / −1 right). With
-    joint limits ``q_min``, ``q_max`` (abduction, hip, knee; rad) the angles are clipped to them and
-    ``reachable`` is False where a limit clipped."""
-    limited = q_min is not None and q_max is not None
-    (amin, hmin, kmin), (amax, hmax, kmax) = (q_min, q_max) if limited else ((0.0,) * 3, (0.0,) * 3)
-    dd = d * d
-    dmin, dmax = abs(l1 - l2), l1 + l2
-    reach_hi, reach_lo = dmax * dmax + _TOL, dmin * dmin - _TOL
-    d_lo = dmin + _REACH_MARGIN
-    l1sq, l2sq, den = l1 * l1, l2 * l2, 2.0 * l1 * l2
-    neg_tol = -_TOL
-    PI, TWO_PI = 3.141592653589793, 6.283185307179586
+    ``l2`` and lateral offset ``d`` (m): :func:`ik_core` with the geometry of :func:`ik_geometry`
+    bound (``x, y, z`` in the leg frame, ``side`` +1 left / −1 right; with joint limits the angles
+    are clipped to them and ``reachable`` is False where a limit clipped)."""
+    g = ik_geometry(l1, l2, d, q_min, q_max)
+    g.setflags(write=False)
 
     def ik(x: float, y: float, z: float, side: float) -> tuple[float, float, float, bool]:
-        ok = True
-        L2 = y * y + z * z - dd
-        if L2 < neg_tol:
-            ok = False
-        L = sqrt(L2) if L2 > 0.0 else 0.0
-        a = atan2(z, y) - atan2(-L, side * d)
-        D2 = x * x + L * L
-        if D2 > reach_hi or D2 < reach_lo:
-            ok = False
-            D = sqrt(D2)
-            Dc = min(max(D, d_lo), dmax)
-            sc = Dc / max(D, 1e-12)
-            x, L, D2 = x * sc, L * sc, Dc * Dc
-        c = (D2 - l1sq - l2sq) / den
-        c = 1.0 if c > 1.0 else (-1.0 if c < -1.0 else c)
-        k = -acos(c)
-        h = atan2(-x, L) - atan2(l2 * sin(k), l1 + l2 * cos(k))
-        # wrap to (-pi, pi]
-        if a > PI:
-            a -= TWO_PI
-        elif a <= -PI:
-            a += TWO_PI
-        if h > PI:
-            h -= TWO_PI
-        elif h <= -PI:
-            h += TWO_PI
-        if limited and (a < amin or a > amax or h < hmin or h > hmax or k < kmin or k > kmax):
-            ok = False
-            a = amin if a < amin else (amax if a > amax else a)
-            h = hmin if h < hmin else (hmax if h > hmax else h)
-            k = kmin if k < kmin else (kmax if k > kmax else k)
-        return a, h, k, ok
+        return ik_core(float(x), float(y), float(z), float(side), g)
 
     return ik
 

@@ -22,8 +22,7 @@ from __future__ import annotations
 
 import math
 import time
-from math import asin, atan2, hypot, isfinite, nan
-from operator import mul
+from math import asin, atan2, hypot, isfinite
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -31,6 +30,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from quadgsl import QuadgslError
+from quadgsl.control._jit import jit
 from quadgsl.control.config import ControllerConfig
 from quadgsl.control.controller import Controller, RobotState, check_command
 
@@ -38,6 +38,35 @@ __all__ = ["WalkParams", "Walker", "WalkResult", "run_walk", "make_terrain", "ch
 
 LOG_FIELDS = ("t", "x", "y", "z", "yaw", "roll", "pitch", "vx", "vy", "wz", "power", "slip")
 _COL = {n: i for i, n in enumerate(LOG_FIELDS)}
+
+
+@jit
+def record_period(buf: np.ndarray, n: int, t: float, xpos: np.ndarray, velocity: np.ndarray, gyro: np.ndarray,
+                  yaw: float, roll: float, pitch: float, power_slip: bool, force: np.ndarray, dof_vel: np.ndarray,
+                  feet: np.ndarray, touch: np.ndarray, feet_prev: np.ndarray, touch_prev: np.ndarray,
+                  dt: float) -> None:
+    """Write log row ``buf[n]`` (``LOG_FIELDS``) of a control period, compiled: trunk ``xpos (3,)``
+    (world), ``velocity``/``gyro (3,)`` (trunk frame) and the attitude; with ``power_slip`` the
+    mechanical power ``Σ|force·dof_vel|`` (12 servos) and the mean horizontal speed of the feet in
+    contact now and one period ago (``feet (4, 3)`` world, ``touch (4,)`` touch-sensor forces;
+    ``feet_prev``/``touch_prev`` are updated to them), else NaN in both columns."""
+    power = slip = np.nan
+    if power_slip:
+        power = 0.0
+        for j in range(force.shape[0]):
+            power += abs(force[j] * dof_vel[j])
+        tot, nb = 0.0, 0
+        for j in range(4):
+            if touch[j] > 0.0 and touch_prev[j] > 0.0:
+                tot += hypot(feet[j, 0] - feet_prev[j, 0], feet[j, 1] - feet_prev[j, 1])
+                nb += 1
+            feet_prev[j, 0], feet_prev[j, 1], feet_prev[j, 2] = feet[j, 0], feet[j, 1], feet[j, 2]
+            touch_prev[j] = touch[j]
+        if nb:
+            slip = tot / (nb * dt)
+    row = buf[n]
+    row[0], row[1], row[2], row[3], row[4], row[5], row[6] = t, xpos[0], xpos[1], xpos[2], yaw, roll, pitch
+    row[7], row[8], row[9], row[10], row[11] = velocity[0], velocity[1], gyro[2], power, slip
 
 
 @dataclass(frozen=True)
@@ -139,10 +168,12 @@ class Walker:
         self._body = world.trunk_body_id
         # the hot loop reads through cached views of the MjData buffers (fixed for its lifetime)
         self._ctrl, self._xpos_trunk, self._opt = d.ctrl, d.xpos[self._body], m.opt
-        self._read_force = _reader(d.actuator_force, self._act)
-        self._read_dof_vel = _reader(d.qvel, self._dof)
-        self._read_feet = _reader(d.site_xpos, self._feet)
-        self._read_touch = _reader(d.sensordata, self._touch)
+        # views of the MjData buffers that record_period reads (slices: no copy per period)
+        self._rec = (d.actuator_force[self._act], d.qvel[self._dof], d.site_xpos[self._feet],
+                     d.sensordata[self._touch])
+        if not all(isinstance(i, slice) for i in (self._act, self._dof, self._feet, self._touch)):
+            raise QuadgslError("the robot's actuators, joints, foot sites and touch sensors must be "
+                               "contiguous in the model")  # pragma: no cover - build_world's order
         self._warning_counts = d.warning.number
         self._lim = self.config.limits
         self._cos_fall = math.cos(math.radians(params.fall_tilt_deg))
@@ -164,8 +195,8 @@ class Walker:
         self.steps = 0
         self.fallen = False
         self.log.n = 0
-        self._feet_prev = self._read_feet()
-        self._contact_prev = self._read_touch()
+        self._feet_prev = self._rec[2].copy()
+        self._contact_prev = self._rec[3].copy()
         self._warn0 = self._warnings()
 
     def _warnings(self) -> int:
@@ -211,30 +242,13 @@ class Walker:
             self._diverged("the simulation reset itself")
         self.steps = n = self.steps + 1
         self.t = t = self.t0 + n * dt  # no drift from summing dt
-        # log (pure-Python scalars from cached views: no numpy temporaries in the hot loop)
-        x, y, z = self._xpos_trunk.tolist()
-        vx, vy, _ = st.velocity.tolist()
-        wz = st.gyro[2].item()
-        if self._log_power_slip:
-            power = sum(map(abs, map(mul, self._read_force(), self._read_dof_vel())))  # Σ|τ·ω|
-            feet, contact = self._read_feet(), self._read_touch()
-            prev, cprev = self._feet_prev, self._contact_prev
-            tot, nb = 0.0, 0
-            for j in range(4):
-                if contact[j] > 0.0 and cprev[j] > 0.0:
-                    fx, fy, _ = feet[j]
-                    px, py, _ = prev[j]
-                    tot += hypot(fx - px, fy - py)
-                    nb += 1
-            slip = tot / (nb * dt) if nb else nan
-            self._feet_prev, self._contact_prev = feet, contact
-        else:
-            power = slip = nan
         yaw = atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
         log = self.log
         if log.n == len(log.buf):
             log.grow()
-        log.buf[log.n] = (t, x, y, z, yaw, roll, pitch, vx, vy, wz, power, slip)
+        force, dof_vel, feet, touch = self._rec
+        record_period(log.buf, log.n, t, self._xpos_trunk, st.velocity, st.gyro, yaw, roll, pitch,
+                      self._log_power_slip, force, dof_vel, feet, touch, self._feet_prev, self._contact_prev, dt)
         log.n += 1
         if n % self.params.check_every == 0:
             self.check()
@@ -281,14 +295,6 @@ def mujoco_warning_name(i: int) -> str:
         return mujoco.mjtWarning(i).name
     except ValueError:  # pragma: no cover
         return f"warning {i}"
-
-
-def _reader(arr: np.ndarray, idx):
-    """A function returning ``arr[idx].tolist()``: the bound ``tolist`` of a cached view when
-    ``idx`` is a slice (``arr`` must be a fixed MjData buffer), else a fancy-index copy per call."""
-    if isinstance(idx, slice):
-        return arr[idx].tolist
-    return lambda: arr[idx].tolist()
 
 
 def _ground_upper_bound(terrain) -> float | None:
