@@ -22,8 +22,8 @@ The hot path, :func:`control_step`, is compiled with numba (:mod:`quadgsl.contro
 call per period runs all three layers on the controller's state arrays (the body layer's
 :func:`~quadgsl.control.body.body_update`, the leg layer's
 :func:`~quadgsl.control.gait.swing_profile`, the joint layer's
-:func:`~quadgsl.control.kinematics.ik_core`: the same functions the layers expose alone). ~3 µs
-per call instead of ~30 µs as plain Python (``benchmarks/bench_fullstack.py`` splits a period's
+:func:`~quadgsl.control.kinematics.ik_core`: the same functions the layers expose alone). ~2 µs
+per call instead of ~33 µs as plain Python (``benchmarks/bench_fullstack.py`` splits a period's
 cost); ``control_step.py_func`` is the same source run by Python.
 """
 
