@@ -27,6 +27,7 @@ run walk python benchmarks/bench_walk.py --seconds 60 --seeds 5 --workers 2 --js
 run posture python benchmarks/bench_posture.py --seeds 5 --seconds 20 --workers 2 --json
 run lab python benchmarks/bench_lab.py --json
 run demo quadgsl demo --out "$out/demo"
+run jit python benchmarks/bench_jit.py --json
 for i in 1 2 3; do run "fullstack_$i" python benchmarks/bench_fullstack.py --seconds 20 --json; done
 date -u +%FT%TZ > "$out/end"
 echo "outputs in $out/"
