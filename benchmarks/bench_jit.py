@@ -51,7 +51,9 @@ def main(argv=None) -> int:
     print(f"import {cold['import_s']:.2f} s; first control period: {cold['first_call_s']:.2f} s with an empty "
           f"cache (compile), {warm['first_call_s']:.2f} s with it filled (load)")
     if args.json:
-        print(json.dumps({"cold": cold, "warm": warm, "load_average_1min": os.getloadavg()[0]}))
+        from quadgsl.io import print_json
+
+        print_json({"cold": cold, "warm": warm, "load_average_1min": os.getloadavg()[0]})
     return 0
 
 

@@ -9,6 +9,9 @@ worlds (the controller adds the full-stack figure next to this one).
     python benchmarks/bench_physics.py              # the README figure (~10 s)
     python benchmarks/bench_physics.py --seconds 5  # quicker
 
+Then two parts of a step on each world (``step_parts``): the collision phase timed alone and the
+servos' friction-loss rows (the step with them minus without).
+
 Prints a table and, as the last line, one JSON object.
 """
 
@@ -70,6 +73,35 @@ def bare_step_speed(world, seconds: float, seed: int = 0, noise: float = 0.05) -
     }
 
 
+def step_parts(world, seconds: float, seed: int = 0) -> dict:
+    """Two parts of a bare step on ``world``, from its current state: ``collision_us_per_step``
+    (``mj_collision`` timed alone after each ``mj_step``: broad + narrow phase, e.g. the feet's
+    sphere-heightfield tests) and ``frictionloss_us_per_step`` (the same steps with the servos'
+    friction loss zeroed, the difference of CPU times: its constraint rows in the solver)."""
+    import mujoco
+
+    m, d = world.model, world.data
+    state = np.empty(mujoco.mj_stateSize(m, mujoco.mjtState.mjSTATE_INTEGRATION))
+    mujoco.mj_getState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+    n = int(round(seconds / m.opt.timestep))
+    spent = 0.0
+    for _ in range(n):
+        mujoco.mj_step(m, d)
+        c = time.process_time()
+        mujoco.mj_collision(m, d)
+        spent += time.process_time() - c
+    mujoco.mj_setState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+    with_loss = bare_step_speed(world, seconds, seed=seed)["cpu_us_per_step"]
+    mujoco.mj_setState(m, d, state, mujoco.mjtState.mjSTATE_INTEGRATION)
+    loss = m.dof_frictionloss.copy()
+    m.dof_frictionloss[:] = 0.0
+    try:
+        without = bare_step_speed(world, seconds, seed=seed)["cpu_us_per_step"]
+    finally:
+        m.dof_frictionloss[:] = loss
+    return {"collision_us_per_step": 1e6 * spent / n, "frictionloss_us_per_step": with_loss - without}
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seconds", type=float, default=20.0, help="simulated seconds per world (default 20)")
@@ -88,6 +120,7 @@ def main(argv: list[str] | None = None) -> int:
         mm = world.model
         results[kind]["hfield"] = f"{mm.hfield_nrow[0]}x{mm.hfield_ncol[0]}" if mm.nhfield else "none"
         results[kind]["boxes"] = len(world.terrain.boxes)
+        results[kind].update(step_parts(world, args.seconds / 2, seed=args.seed))
     results["rough_over_flat_time"] = results["rough"]["us_per_step"] / results["flat"]["us_per_step"]
     results["loadavg_before_after"] = (load0, os.getloadavg()[0])
     print(f"{'world':8s} {'hfield':>8s} {'boxes':>5s} {'us/step':>8s} {'x realtime':>10s} {'cpu us/step':>11s}"
@@ -97,6 +130,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{kind:8s} {r['hfield']:>8s} {r['boxes']:5d} {r['us_per_step']:8.1f} {r['realtime_factor']:10.0f}"
               f" {r['cpu_us_per_step']:11.1f} {r['cpu_realtime_factor']:8.0f} {r['ncon_mean']:8.1f}")
     print(f"rough / flat time per step: {results['rough_over_flat_time']:.2f}")
+    for kind in ("flat", "rough"):
+        r = results[kind]
+        print(f"{kind}: collision (mj_collision alone) {r['collision_us_per_step']:.1f} us/step, servo friction "
+              f"loss {r['frictionloss_us_per_step']:.1f} us/step (step time with it minus without)")
     print_json(results)
     return 0
 
