@@ -97,6 +97,9 @@ class RobotParams:
     anemometer_pos: tuple[float, float, float] = (-0.06, 0.0, 0.155)
     #: Margin added to the footprint radius for the navigation grid (trunk sway, step overshoot).
     footprint_margin: float = 0.05
+    #: Thigh and shank collision capsules (against the world, not the robot itself). Off: only the
+    #: feet and the trunk collide, and the legs pass through obstacles.
+    leg_collisions: bool = True
     servo: ServoParams = field(default_factory=ServoParams)
 
     # -- derived quantities -----------------------------------------------------------------

@@ -23,6 +23,7 @@ from quadgsl.terrain.occupancy import (
     ROBOT_FOOTPRINT_RADIUS,
     occupancy_grid,
 )
+from quadgsl.terrain.placed import PlacedMesh
 
 KINDS = ("flat", "rough")
 
@@ -47,8 +48,9 @@ class TerrainSpec:
     boxes: tuple[tuple[float, float, float, float, float], ...] = ()
     #: Box heights (K,) in metres.
     box_heights: tuple[float, ...] = ()
-    #: STL obstacles.
-    meshes: tuple[MeshObstacle, ...] = ()
+    #: STL obstacles: convex solids placed by origin and yaw (MeshObstacle) or scenario meshes
+    #: placed by scale and offset, kept concave (PlacedMesh).
+    meshes: tuple[MeshObstacle | PlacedMesh, ...] = ()
     #: Optional heightfield file (.npz from ``save_heightfield``) used instead of generated bumps.
     heightfield_file: str | None = None
     _cache: dict[str, np.ndarray] = field(
@@ -103,8 +105,10 @@ class TerrainSpec:
         object.__setattr__(self, "box_heights", tuple(float(h) for h in heights))
         object.__setattr__(self, "meshes", tuple(self.meshes))
         for m in self.meshes:
-            if not isinstance(m, MeshObstacle):
-                raise QuadgslError(f"terrain meshes must be MeshObstacle, got {type(m).__name__}")
+            if not isinstance(m, (MeshObstacle, PlacedMesh)):
+                raise QuadgslError(
+                    f"terrain meshes must be MeshObstacle or PlacedMesh, got {type(m).__name__}"
+                )
 
     # -- construction helpers ----------------------------------------------------------------------
     def with_values(self, **changes: Any) -> TerrainSpec:
@@ -186,15 +190,38 @@ class TerrainSpec:
         """Height (m) of the ground surface at world ``x, y`` (heightfield, box tops, mesh tops)."""
         x = np.asarray(x, dtype=float)
         y = np.asarray(y, dtype=float)
-        h = self._heightfield_at(x, y)
-        for (cx, cy, sx, sy, yaw), top in zip(self.boxes, self.box_heights):
+        return np.maximum(self._heightfield_at(x, y), self.obstacle_height(x, y))
+
+    def obstacle_height(self, x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
+        """Top (m) of the boxes and meshes over world ``x, y`` (0 where none): the ground without
+        the heightfield."""
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        h = np.zeros(np.broadcast(x, y).shape)
+        for k in range(len(self.boxes) + len(self.meshes)):
+            h = np.maximum(h, self.obstacle_top(k, x, y))
+        return h
+
+    def obstacle_top(self, k: int, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Top (m) of obstacle ``k`` over world ``x, y`` (0 off it): boxes first, then meshes."""
+        if k < len(self.boxes):
+            cx, cy, sx, sy, yaw = self.boxes[k]
             c, s = np.cos(yaw), np.sin(yaw)
             lx = c * (x - cx) + s * (y - cy)
             ly = -s * (x - cx) + c * (y - cy)
-            h = np.where((np.abs(lx) <= sx / 2) & (np.abs(ly) <= sy / 2), np.maximum(h, top), h)
-        for m in self.meshes:
-            h = np.where(inside_convex(m.footprint(), x, y), np.maximum(h, m.top()), h)
-        return h
+            inside = (np.abs(lx) <= sx / 2) & (np.abs(ly) <= sy / 2)
+            return np.where(inside, self.box_heights[k], 0.0)
+        m = self.meshes[k - len(self.boxes)]
+        if isinstance(m, PlacedMesh):
+            return m.top_at(x, y)
+        return np.where(inside_convex(m.footprint(), x, y), m.top(), 0.0)
+
+    def obstacle_name(self, k: int) -> str:
+        """Obstacle ``k`` for a message: ``box K at (cx, cy)`` or ``mesh PATH``."""
+        if k < len(self.boxes):
+            cx, cy, sx, sy, _ = self.boxes[k]
+            return f"box {k} ({sx:g} x {sy:g} m at ({cx:g}, {cy:g}) m)"
+        return f"mesh {self.meshes[k - len(self.boxes)].path}"
 
     def _heightfield_at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         if not self.is_rough:

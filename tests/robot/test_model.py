@@ -85,7 +85,7 @@ def test_robot_file_keeps_the_menagerie_element_order_and_classes():
     assert {"quadgsl_servo", "abduction", "hip", "knee", "visual", "collision", "foot"} <= classes
     # geoms either come from a visual or a collision class: no ad-hoc contact settings
     for geom in root.find("worldbody").iter("geom"):
-        assert geom.get("class") in {"visual", "collision", "foot"}, geom.attrib
+        assert geom.get("class") in {"visual", "collision", "foot", "leg"}, geom.attrib
         assert "contype" not in geom.attrib and "conaffinity" not in geom.attrib
 
 

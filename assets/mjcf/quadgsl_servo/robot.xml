@@ -33,6 +33,12 @@
         <default class="foot">
           <geom type="sphere" size="0.015" condim="3" priority="1" friction="0.9 0.02 0.01"/>
         </default>
+        <!-- Leg capsules (thigh, shank): printed plastic against the world, so a shin meets a block
+             instead of passing through it. The shank capsule stops above the foot sphere, which
+             alone touches the ground in stance. -->
+        <default class="leg">
+          <geom type="capsule" condim="3" friction="0.4 0.005 0.0001"/>
+        </default>
       </default>
       <default class="foot_site">
         <site type="sphere" size="0.02" group="4" rgba="1 0.3 0.3 0.3"/>
@@ -72,10 +78,12 @@
           <joint name="FL_hip" class="hip"/>
           <geom class="visual" type="box" size="0.02 0.012 0.02" pos="0 0 0" material="servo"/>
           <geom class="visual" type="capsule" size="0.012" fromto="0 0 0 0 0 -0.11" material="printed"/>
+          <geom name="FL_thigh_capsule" class="leg" size="0.012" fromto="0 0 -0.01 0 0 -0.1"/>
           <body name="FL_calf" pos="0 0 -0.11">
             <inertial pos="0 0 -0.07" mass="0.05" diaginertia="8e-05 8e-05 1e-05"/>
             <joint name="FL_knee" class="knee"/>
             <geom class="visual" type="capsule" size="0.009" fromto="0 0 0 0 0 -0.13" material="printed"/>
+            <geom name="FL_shank_capsule" class="leg" size="0.009" fromto="0 0 -0.01 0 0 -0.1"/>
             <geom name="FL_foot" class="foot" pos="0 0 -0.13"/>
             <site name="FL_foot" class="foot_site" pos="0 0 -0.13"/>
           </body>
@@ -90,10 +98,12 @@
           <joint name="FR_hip" class="hip"/>
           <geom class="visual" type="box" size="0.02 0.012 0.02" pos="0 -0 0" material="servo"/>
           <geom class="visual" type="capsule" size="0.012" fromto="0 0 0 0 0 -0.11" material="printed"/>
+          <geom name="FR_thigh_capsule" class="leg" size="0.012" fromto="0 0 -0.01 0 0 -0.1"/>
           <body name="FR_calf" pos="0 0 -0.11">
             <inertial pos="0 0 -0.07" mass="0.05" diaginertia="8e-05 8e-05 1e-05"/>
             <joint name="FR_knee" class="knee"/>
             <geom class="visual" type="capsule" size="0.009" fromto="0 0 0 0 0 -0.13" material="printed"/>
+            <geom name="FR_shank_capsule" class="leg" size="0.009" fromto="0 0 -0.01 0 0 -0.1"/>
             <geom name="FR_foot" class="foot" pos="0 0 -0.13"/>
             <site name="FR_foot" class="foot_site" pos="0 0 -0.13"/>
           </body>
@@ -108,10 +118,12 @@
           <joint name="RL_hip" class="hip"/>
           <geom class="visual" type="box" size="0.02 0.012 0.02" pos="0 0 0" material="servo"/>
           <geom class="visual" type="capsule" size="0.012" fromto="0 0 0 0 0 -0.11" material="printed"/>
+          <geom name="RL_thigh_capsule" class="leg" size="0.012" fromto="0 0 -0.01 0 0 -0.1"/>
           <body name="RL_calf" pos="0 0 -0.11">
             <inertial pos="0 0 -0.07" mass="0.05" diaginertia="8e-05 8e-05 1e-05"/>
             <joint name="RL_knee" class="knee"/>
             <geom class="visual" type="capsule" size="0.009" fromto="0 0 0 0 0 -0.13" material="printed"/>
+            <geom name="RL_shank_capsule" class="leg" size="0.009" fromto="0 0 -0.01 0 0 -0.1"/>
             <geom name="RL_foot" class="foot" pos="0 0 -0.13"/>
             <site name="RL_foot" class="foot_site" pos="0 0 -0.13"/>
           </body>
@@ -126,10 +138,12 @@
           <joint name="RR_hip" class="hip"/>
           <geom class="visual" type="box" size="0.02 0.012 0.02" pos="0 -0 0" material="servo"/>
           <geom class="visual" type="capsule" size="0.012" fromto="0 0 0 0 0 -0.11" material="printed"/>
+          <geom name="RR_thigh_capsule" class="leg" size="0.012" fromto="0 0 -0.01 0 0 -0.1"/>
           <body name="RR_calf" pos="0 0 -0.11">
             <inertial pos="0 0 -0.07" mass="0.05" diaginertia="8e-05 8e-05 1e-05"/>
             <joint name="RR_knee" class="knee"/>
             <geom class="visual" type="capsule" size="0.009" fromto="0 0 0 0 0 -0.13" material="printed"/>
+            <geom name="RR_shank_capsule" class="leg" size="0.009" fromto="0 0 -0.01 0 0 -0.1"/>
             <geom name="RR_foot" class="foot" pos="0 0 -0.13"/>
             <site name="RR_foot" class="foot_site" pos="0 0 -0.13"/>
           </body>
