@@ -291,11 +291,11 @@ def _any_start(env: GasSearchBodyEnv) -> tuple[float, float]:
     """A start for validating the scenario of a random-start env: its first free start cell."""
     cell, radius = env.mission_cfg.cell, RobotParams().footprint_radius
     if isinstance(env.scenario, str):
-        maps = load_navigation(env.scenario, cell, radius)[2]
+        maps = load_navigation(env.scenario, cell, radius, env.mission_cfg.nav_grid)[2]
     elif env.field is None:
         raise QuadgslError(f"{ENV_ID}: a scenario object needs its field (option field=...)")
     else:
-        maps = grid_maps(env.field, cell, radius)
+        maps = grid_maps(env.field, cell, radius, env.mission_cfg.nav_grid)
     starts = maps.free_starts()
     if len(starts) == 0:
         raise QuadgslError(

@@ -39,6 +39,7 @@ from quadgsl.plume.fieldfile import check_scenario_match, read_field_meta
 from quadgsl.scenario import load_scenario
 from quadgsl.search.astar import reachable_mask
 from quadgsl.search.synthetic import synthetic_field
+from quadgsl.terrain.navgrid import navigation_grid
 from quadgsl.terrain.occupancy import DEFAULT_CELL, occupancy_grid
 
 _R = np.array([[0, -1], [1, 0]], dtype=np.int64)  # 90° CCW on (x, y)
@@ -72,14 +73,18 @@ HEADING_OFFSETS_RC = np.ascontiguousarray(HEADING_STEPS[:, ::-1])
 HEADING_OFFSETS_RC.setflags(write=False)
 
 
-def free_headings(occupancy: np.ndarray, cell: tuple[int, int] | np.ndarray) -> np.ndarray:
+def free_headings(
+    occupancy: np.ndarray, cell: tuple[int, int] | np.ndarray, moves: np.ndarray | None = None
+) -> np.ndarray:
     """``(8,)`` bool: the headings whose next cell from ``cell (iy, ix)`` is inside the map and
-    free."""
+    free (and, given ``moves (ny, nx, 8)`` bool, an allowed move)."""
     ny, nx = occupancy.shape
     n = np.asarray(cell, dtype=np.int64)[None, :] + HEADING_OFFSETS_RC
     inside = (n[:, 0] >= 0) & (n[:, 0] < ny) & (n[:, 1] >= 0) & (n[:, 1] < nx)
     ok: np.ndarray = inside.copy()
     ok[inside] = ~occupancy[n[inside, 0], n[inside, 1]]
+    if moves is not None:
+        ok &= moves[int(cell[0]), int(cell[1])]
     return ok
 
 
@@ -133,6 +138,11 @@ class GridMaps:
     cell: float = DEFAULT_CELL
     #: start of the stationary part of the field (s) that episodes loop over.
     steady_from_s: float = 0.0
+    #: With a clearance grid (:func:`quadgsl.terrain.navgrid.navigation_grid`): the point of each
+    #: cell the robot walks to ``(ny, nx, 2)`` m and the allowed moves ``(ny, nx, 8)`` bool
+    #: (heading order); None: cell centres, and every move between free cells.
+    waypoints: np.ndarray | None = None
+    moves: np.ndarray | None = None
 
     @property
     def warmup_s(self) -> float:
@@ -181,7 +191,7 @@ class GridMaps:
         sy, sx = self.source_cell
         iy, ix = np.nonzero(~self.occupancy)
         far = np.maximum(np.abs(iy - sy), np.abs(ix - sx)) > 1
-        reach = reachable_mask(self.occupancy, self.source_cell)
+        reach = reachable_mask(self.occupancy, self.source_cell, self.moves)
         keep = far & reach[iy, ix]
         out: np.ndarray = np.stack([iy[keep], ix[keep]], axis=1)
         return out
@@ -194,19 +204,29 @@ class GridMaps:
         dilate_radius: float = 0.0,
         steady_from_s: float | None = None,
         name: str | None = None,
+        clearance: bool = False,
     ) -> GridMaps:
         """Grid the field's ``scenario`` and sample its frames on the navigation grid.
 
         ``field``: a :class:`quadgsl.plume.field.Field` or an object with its sampling interface
-        (``scenario`` with ``size`` and ``boxes_array()``, ``source``, ``times`` with
-        ``concentration_map``/``wind_map``, or ``grid_series``), such as the synthetic fields.
+        (``scenario`` with ``size``, ``boxes_array()`` and optional ``meshes``, ``source``,
+        ``times`` with ``concentration_map``/``wind_map``, or ``grid_series``), such as the
+        synthetic fields. Occupancy: a cell blocked where obstacles dilated by ``dilate_radius``
+        m touch it (:func:`quadgsl.terrain.occupancy.occupancy_grid`), or with ``clearance`` where
+        a robot of that footprint radius fits nowhere in it, with waypoints and allowed moves
+        (:func:`quadgsl.terrain.navgrid.navigation_grid`).
 
         ``steady_from_s`` default: the field's own ``steady_from_s``, else a third of the field
         duration capped at 60 s."""
         scen = field.scenario
-        occ = occupancy_grid(
-            tuple(scen.size), scen.boxes_array(), cell=cell, dilate_radius=dilate_radius
-        )
+        size, boxes = tuple(scen.size), scen.boxes_array()
+        meshes = tuple(getattr(scen, "meshes", ()))
+        waypoints = moves = None
+        if clearance:
+            nav = navigation_grid(size, boxes, dilate_radius, cell, meshes=meshes)
+            occ, waypoints, moves = nav.occupancy, nav.waypoints, nav.moves
+        else:
+            occ = occupancy_grid(size, boxes, cell, dilate_radius, meshes=meshes)
         if hasattr(field, "grid_series"):
             times, conc, wind = field.grid_series(cell)
         else:
@@ -246,7 +266,15 @@ class GridMaps:
             source_cell=(sy, sx),
             cell=float(cell),
             steady_from_s=float(steady_from_s),
+            waypoints=waypoints,
+            moves=moves,
         )
+
+    def waypoint(self, c: tuple[int, int]) -> np.ndarray:
+        """World ``(x, y)`` (m) the robot walks to in cell ``c = (iy, ix)``, shape ``(2,)``."""
+        if self.waypoints is not None:
+            return np.array(self.waypoints[c[0], c[1]], dtype=float)
+        return np.array([(c[1] + 0.5) * self.cell, (c[0] + 0.5) * self.cell])
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write an npz cache (atomic)."""
@@ -261,6 +289,8 @@ class GridMaps:
                 source_cell=np.array(self.source_cell),
                 cell=np.array(self.cell),
                 steady_from_s=np.array(self.steady_from_s),
+                **({} if self.waypoints is None else {"waypoints": self.waypoints}),
+                **({} if self.moves is None else {"moves": self.moves}),
             )
 
     @classmethod
@@ -277,6 +307,8 @@ class GridMaps:
                 cell=float(z["cell"]),
                 # a cache may store the steady start under the name ``warmup_s``
                 steady_from_s=float(z["steady_from_s" if "steady_from_s" in z else "warmup_s"]),
+                waypoints=z["waypoints"].astype(float) if "waypoints" in z else None,
+                moves=z["moves"].astype(bool) if "moves" in z else None,
             )
 
 
@@ -285,13 +317,17 @@ def cache_dir() -> Path:
     return cache_root() / "gridmaps"
 
 
-def load_maps(spec: str, cell: float = DEFAULT_CELL, dilate_radius: float = 0.0) -> GridMaps:
-    """Grid maps of a scenario given by name, scenario/field file path, or ``synthetic:KIND``.
+def load_maps(
+    spec: str, cell: float = DEFAULT_CELL, dilate_radius: float = 0.0, clearance: bool = False
+) -> GridMaps:
+    """Grid maps of a scenario given by name, scenario/field file path, or ``synthetic:KIND``
+    (``clearance``: see :meth:`GridMaps.from_field`).
 
     Real fields come from ``quadgsl.plume.field.load_field`` (the shipped fields/ or a built
     one); the gridded result is cached as npz keyed by the field file's path and mtime."""
+    grid = _GridArgs(cell, dilate_radius, clearance)
     if spec.startswith("synthetic:"):
-        return GridMaps.from_field(synthetic_field(spec.split(":", 1)[1]), cell, dilate_radius)
+        return grid.maps(synthetic_field(spec.split(":", 1)[1]))
     field_path = _field_file(spec)
     key = None
     scenario_file = _scenario_file(spec)
@@ -303,7 +339,7 @@ def load_maps(spec: str, cell: float = DEFAULT_CELL, dilate_radius: float = 0.0)
     if field_path is not None:
         st = field_path.stat()
         key = hashlib.sha1(
-            f"{field_path.resolve()}|{st.st_mtime_ns}|{cell}|{dilate_radius}".encode()
+            f"{field_path.resolve()}|{st.st_mtime_ns}|{grid.key}".encode()
         ).hexdigest()[:16]
         cached = cache_dir() / f"{field_path.stem}-{key}.npz"
         if cached.exists():
@@ -313,14 +349,14 @@ def load_maps(spec: str, cell: float = DEFAULT_CELL, dilate_radius: float = 0.0)
                 pass
     if field_path is None and scenario_file is not None:
         # a scenario without a shipped field: build it with the plume field builder, cache it
-        return _built_maps(scenario_file, cell, dilate_radius)
+        return _built_maps(scenario_file, grid)
     try:
         field = load_field(spec)
     except QuadgslError:
         raise
     except FileNotFoundError as exc:
         raise QuadgslError(f"scenario {spec!r} has no field: {exc}") from None
-    maps = GridMaps.from_field(field, cell, dilate_radius)
+    maps = grid.maps(field)
     if field_path is not None and key is not None:
         with contextlib.suppress(OSError):
             maps.save(cache_dir() / f"{field_path.stem}-{key}.npz")
@@ -349,10 +385,28 @@ def _scenario_file(spec: str) -> Path | None:
     return cand if cand.exists() else None
 
 
-def _built_maps(scenario_file: Path, cell: float, dilate_radius: float) -> GridMaps:
+@dataclass(frozen=True)
+class _GridArgs:
+    """How a field is gridded (:meth:`GridMaps.from_field`'s arguments) and its cache-key part."""
+
+    cell: float
+    dilate_radius: float
+    clearance: bool
+
+    @property
+    def key(self) -> str:
+        return f"{self.cell}|{self.dilate_radius}" + ("|clearance" if self.clearance else "")
+
+    def maps(self, field: Any) -> GridMaps:
+        return GridMaps.from_field(
+            field, self.cell, self.dilate_radius, clearance=self.clearance
+        )
+
+
+def _built_maps(scenario_file: Path, grid: _GridArgs) -> GridMaps:
     """Grid maps of a scenario file whose field is built (once) into the cache."""
     text = scenario_file.read_bytes()
-    key = hashlib.sha1(text + f"|{cell}|{dilate_radius}".encode()).hexdigest()[:16]
+    key = hashlib.sha1(text + f"|{grid.key}".encode()).hexdigest()[:16]
     grid_cache = cache_dir() / f"{scenario_file.stem}-scn-{key}.npz"
     if grid_cache.exists():
         try:
@@ -366,7 +420,7 @@ def _built_maps(scenario_file: Path, cell: float, dilate_radius: float) -> GridM
         field = load_field(field_cache)
     else:
         field = build_field(scenario_file, out_path=field_cache)
-    maps = GridMaps.from_field(field, cell, dilate_radius)
+    maps = grid.maps(field)
     with contextlib.suppress(OSError):
         maps.save(grid_cache)
     return maps

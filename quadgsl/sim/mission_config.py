@@ -11,6 +11,12 @@ class MissionConfig:
 
     #: Navigation cell (m): the paper grids its arenas into 0.5 m cells; the DQN was trained on it.
     cell: float = 0.5
+    #: Navigation grid of the robot: ``"clearance"`` — a cell is free where the robot's footprint
+    #: fits somewhere in it (exact clearance on a 2.5 cm raster), the robot walks to a point of it
+    #: that fits and moves keep the clearance (:mod:`quadgsl.terrain.navgrid`); ``"dilate"`` — a
+    #: cell is blocked where obstacles dilated by the footprint radius touch it, the robot walks
+    #: to cell centres.
+    nav_grid: str = "clearance"
     #: Field time at launch (s): the paper starts the robot after 30 s of gas dispersion.
     launch_offset_s: float = 30.0
     #: Decision budget: the grid environment's 450-step episode limit (paper, training).

@@ -1,9 +1,12 @@
 """A mission's inputs, validated before any physics: scenario, plume field, navigation grid, start,
 policy and the terrain the robot walks on (:func:`prepare_mission` → :class:`MissionSetup`).
 
-The navigation grid is the scenario's occupancy dilated by the robot's footprint radius
-(:attr:`quadgsl.robot.params.RobotParams.footprint_radius`); the mission and the grid environment
-share it (:func:`load_navigation`).
+The navigation grid fits the robot's footprint radius
+(:attr:`quadgsl.robot.params.RobotParams.footprint_radius`): with ``MissionConfig.nav_grid =
+"clearance"`` a cell is free where the footprint fits somewhere in it, the robot walks to that
+point (:meth:`MissionSetup.waypoint`) and moves keep the clearance
+(:mod:`quadgsl.terrain.navgrid`); with ``"dilate"`` a cell is blocked where the dilated obstacles
+touch it. The mission and the body environment share it (:func:`load_navigation`).
 """
 
 from __future__ import annotations
@@ -23,12 +26,13 @@ from quadgsl.plume.field import Field, load_field
 from quadgsl.robot.params import RobotParams
 from quadgsl.scenario import Scenario, TerrainParams, load_scenario
 from quadgsl.search.astar import astar, goal_cells
-from quadgsl.search.maps import GridMaps, load_maps
+from quadgsl.search.maps import GridMaps, free_headings, load_maps
 from quadgsl.search.policies import make_policy
 from quadgsl.search.synthetic import SyntheticField, SyntheticScenario
 from quadgsl.sim.mission_cells import cell_centre, cell_of
 from quadgsl.sim.mission_config import MissionConfig
 from quadgsl.terrain import heightfield as hf
+from quadgsl.terrain.placed import PlacedMesh
 from quadgsl.terrain.spec import TerrainSpec
 
 #: The scenarios a mission accepts: a loaded scenario file or a synthetic test scenario.
@@ -73,6 +77,16 @@ class MissionSetup:
     shortest_m: float
     cfg: MissionConfig
     robot_params: RobotParams
+
+    def waypoint(self, c: tuple[int, int]) -> np.ndarray:
+        """World ``(x, y)`` (m) the robot walks to in cell ``c = (iy, ix)``, shape ``(2,)``: the
+        cell centre, or with a clearance grid a point of the cell where the robot fits."""
+        return self.maps.waypoint(c)
+
+    def move_allowed(self, c: tuple[int, int], heading: int) -> bool:
+        """True when heading ``heading`` from cell ``c`` leads to a free cell on the map by a move
+        that keeps the robot's clearance."""
+        return bool(free_headings(self.occupancy, c, self.maps.moves)[heading])
 
 
 def parse_start(
@@ -156,28 +170,46 @@ def _load_field_or_fail(load: Callable[[str], Field], target: str, spec: str) ->
         ) from None
 
 
-def grid_maps(fld: MissionField, cell: float, dilate_radius: float) -> GridMaps:
-    """:meth:`quadgsl.search.maps.GridMaps.from_field` (its loop start is the field's own
+#: The navigation grids of :attr:`MissionConfig.nav_grid`.
+NAV_GRIDS = ("clearance", "dilate")
+
+
+def check_nav_grid(nav_grid: str) -> bool:
+    """True for ``"clearance"``, False for ``"dilate"``; a QuadgslError naming anything else."""
+    if nav_grid not in NAV_GRIDS:
+        raise QuadgslError(f"nav_grid must be one of {'|'.join(NAV_GRIDS)}, got {nav_grid!r}")
+    return nav_grid == "clearance"
+
+
+def grid_maps(
+    fld: MissionField, cell: float, dilate_radius: float, nav_grid: str = "clearance"
+) -> GridMaps:
+    """:meth:`quadgsl.search.maps.GridMaps.from_field` for a robot of footprint radius
+    ``dilate_radius`` (m) on the ``nav_grid`` grid (its loop start is the field's own
     ``steady_from_s``, so the grid maps, the field and the mission fold time alike)."""
-    return GridMaps.from_field(fld, cell=cell, dilate_radius=dilate_radius)
+    return GridMaps.from_field(
+        fld, cell=cell, dilate_radius=dilate_radius, clearance=check_nav_grid(nav_grid)
+    )
 
 
-#: The last scenario loaded by name: ``{(spec, cell, dilate): (scenario, field, maps)}``.
-_LOADED: dict[tuple[str, float, float], tuple[Scenario, Field, GridMaps]] = {}
+#: The last scenario loaded by name: ``{(spec, cell, radius, nav_grid): (scenario, field, maps)}``.
+_LOADED: dict[tuple[str, float, float, str], tuple[Scenario, Field, GridMaps]] = {}
 
 
 def load_navigation(
-    scenario: str, cell: float, dilate_radius: float
+    scenario: str, cell: float, dilate_radius: float, nav_grid: str = "clearance"
 ) -> tuple[Scenario, Field, GridMaps]:
-    """``(scenario, field, GridMaps)`` of a scenario name / path, the grid dilated by
-    ``dilate_radius`` (m); the last one loaded is kept in memory (a campaign prepares many episodes
-    of one scenario per process) and the gridded maps are cached on disk by the search area."""
-    key = (scenario, cell, dilate_radius)
+    """``(scenario, field, GridMaps)`` of a scenario name / path on the ``nav_grid`` grid
+    (:data:`NAV_GRIDS`) of a robot of footprint radius ``dilate_radius`` (m); the last one loaded
+    is kept in memory (a campaign prepares many episodes of one scenario per process) and the
+    gridded maps are cached on disk by the search area."""
+    key = (scenario, cell, dilate_radius, nav_grid)
     if key not in _LOADED:
+        clearance = check_nav_grid(nav_grid)
         scen, fld = load_scenario_and_field(scenario)
         target = fld.path if getattr(fld, "path", None) else scenario
         _LOADED.clear()
-        _LOADED[key] = (scen, fld, load_maps(str(target), cell, dilate_radius))
+        _LOADED[key] = (scen, fld, load_maps(str(target), cell, dilate_radius, clearance))
     return _LOADED[key]
 
 
@@ -215,20 +247,22 @@ def prepare_mission(
     scen: MissionScenario
     fld: MissionField
     if isinstance(scenario, str):
-        scen, fld, maps = load_navigation(scenario, cfg.cell, params.footprint_radius)
+        scen, fld, maps = load_navigation(
+            scenario, cfg.cell, params.footprint_radius, cfg.nav_grid
+        )
     else:
         if field is None:
             raise QuadgslError("prepare_mission: a scenario object needs its field")
         scen, fld = scenario, field
-        maps = grid_maps(fld, cfg.cell, params.footprint_radius)
+        maps = grid_maps(fld, cfg.cell, params.footprint_radius, cfg.nav_grid)
     occ = maps.occupancy
     label, xy = parse_start(start, scen)
     start_cell = check_start_cell(xy, occ, cfg.cell, label, scen.name)
-    shortest = astar(occ, start_cell, goal_cells(occ, maps.source_cell)) * cfg.cell
+    shortest = astar(occ, start_cell, goal_cells(occ, maps.source_cell), maps.moves) * cfg.cell
     if not math.isfinite(shortest):
         raise QuadgslError(
             f"start {label} of scenario {scen.name!r}: the source cannot be reached on the "
-            f"navigation grid (obstacles dilated by {params.footprint_radius:.2f} m)"
+            f"navigation grid ({cfg.nav_grid} grid of a {params.footprint_radius:.2f} m footprint)"
         )
     sy, sx = maps.source_cell
     return MissionSetup(
@@ -239,7 +273,7 @@ def prepare_mission(
         source_cell=(sy, sx),
         start_name=label,
         start_cell=start_cell,
-        start_xy=cell_centre(start_cell, cfg.cell),
+        start_xy=maps.waypoint(start_cell),
         policy_spec=policy,
         policy=pol,
         shortest_m=float(shortest),
@@ -256,8 +290,9 @@ def terrain_for_scenario(
     scenario: MissionScenario, cache: str | Path | None = None, rough_default: bool = False
 ) -> TerrainSpec:
     """The :class:`~quadgsl.terrain.spec.TerrainSpec` of a scenario: its size, its obstacle blocks
-    (with their heights) and its rough ground. A scenario's ``terrain.region = (x0, y0, x1, y1)``
-    restricts the bumps to that rectangle (flat elsewhere, with a one-bump-spacing cosine taper at
+    (with their heights), its STL meshes (:class:`~quadgsl.terrain.placed.PlacedMesh`: their top
+    surface, as the occupancy grid sees them) and its rough ground. A scenario's
+    ``terrain.region = (x0, y0, x1, y1)`` restricts the bumps to that rectangle (flat elsewhere, with a one-bump-spacing cosine taper at
     the edges). ``rough_default``: a scenario without ``[terrain]`` gets the
     :class:`quadgsl.scenario.TerrainParams` defaults (bumps everywhere). The masked heights are
     written once to a heightfield file in ``cache`` (default ``$QUADGSL_CACHE`` or
@@ -274,8 +309,13 @@ def terrain_for_scenario(
         tp = TerrainParams()
     box_rows = tuple(map(tuple, boxes))
     box_heights = tuple(heights)
+    meshes = tuple(
+        PlacedMesh(m.path, size, m.offset, m.scale) for m in getattr(scenario, "meshes", ())
+    )
     if tp is None or tp.kind != "rough":
-        return TerrainSpec(kind="flat", size=size, boxes=box_rows, box_heights=box_heights)
+        return TerrainSpec(
+            kind="flat", size=size, boxes=box_rows, box_heights=box_heights, meshes=meshes
+        )
     spec = TerrainSpec(
         kind="rough",
         bump_height=tp.bump_height,
@@ -284,6 +324,7 @@ def terrain_for_scenario(
         size=size,
         boxes=box_rows,
         box_heights=box_heights,
+        meshes=meshes,
     )
     if tp.region is None:
         return spec

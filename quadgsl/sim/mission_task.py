@@ -180,13 +180,11 @@ class Mission:
             raise QuadgslError(f"heading {a} is not one of 0..7")
         self.actions.append(a)
         nxt = neighbour_cell(self.cell, a)
-        occ = self.setup.occupancy
-        ny, nx = occ.shape
-        if not (0 <= nxt[0] < ny and 0 <= nxt[1] < nx) or occ[nxt]:
+        if not self.setup.move_allowed(self.cell, a):  # off the map, blocked, or no clearance
             self.collision = True
             self.reason = "collision"
             return self._transition()
-        self.target_xy = cell_centre(nxt, self.cfg.cell)
+        self.target_xy = self.setup.waypoint(nxt)
         arrived = self._approach()
         if arrived:
             self._dwell()
@@ -225,7 +223,7 @@ class Mission:
 
     def action_mask(self) -> np.ndarray:
         """``(8,)`` bool: the headings whose next cell is on the map and free."""
-        return free_headings(self.setup.occupancy, self.cell)
+        return free_headings(self.setup.occupancy, self.cell, self.setup.maps.moves)
 
     @property
     def field_time(self) -> float:

@@ -104,7 +104,7 @@ def test_observation_and_reward_are_the_grid_environments() -> None:
 
 
 def test_collision_ends_the_episode_with_the_collision_reward() -> None:
-    env = tiny_env()
+    env = tiny_env(mission_config=M.MissionConfig(nav_grid="dilate"))
     obs0, info = env.reset(seed=0)
     assert not info["action_mask"][2]  # north: the block dilated by the footprint
     obs, reward, terminated, truncated, info = env.step(np.int64(2))

@@ -303,7 +303,8 @@ def test_mission_driven_from_outside_replays_run_mission_exactly(mission):
 
 
 def test_mission_heading_into_an_obstacle_ends_it_as_a_collision():
-    m = M.Mission(_tiny_setup(M.MissionConfig()), reward=lambda info: -float(info["collision"]))
+    cfg = M.MissionConfig(nav_grid="dilate")
+    m = M.Mission(_tiny_setup(cfg), reward=lambda info: -float(info["collision"]))
     _, info = m.reset(seed=0)
     blocked = np.flatnonzero(~info["action_mask"])
     assert 2 in blocked  # north of the start: the block dilated by the footprint
