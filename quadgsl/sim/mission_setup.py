@@ -292,8 +292,8 @@ def terrain_for_scenario(
     """The :class:`~quadgsl.terrain.spec.TerrainSpec` of a scenario: its size, its obstacle blocks
     (with their heights), its STL meshes (:class:`~quadgsl.terrain.placed.PlacedMesh`: their top
     surface, as the occupancy grid sees them) and its rough ground. A scenario's
-    ``terrain.region = (x0, y0, x1, y1)`` restricts the bumps to that rectangle (flat elsewhere, with a one-bump-spacing cosine taper at
-    the edges). ``rough_default``: a scenario without ``[terrain]`` gets the
+    ``terrain.region = (x0, y0, x1, y1)`` restricts the bumps to that rectangle (flat elsewhere,
+    with a one-bump-spacing cosine taper at the edges). ``rough_default``: a scenario without ``[terrain]`` gets the
     :class:`quadgsl.scenario.TerrainParams` defaults (bumps everywhere). The masked heights are
     written once to a heightfield file in ``cache`` (default ``$QUADGSL_CACHE`` or
     ``~/.cache/quadgsl``) keyed by the terrain parameters."""
