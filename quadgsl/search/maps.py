@@ -278,20 +278,20 @@ class GridMaps:
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write an npz cache (atomic)."""
+        arrays: dict[str, np.ndarray] = {
+            "name": np.array(self.name),
+            "occupancy": self.occupancy,
+            "concentration": self.concentration,
+            "wind": self.wind,
+            "times": self.times,
+            "source_cell": np.array(self.source_cell),
+            "cell": np.array(self.cell),
+            "steady_from_s": np.array(self.steady_from_s),
+        }
+        if self.waypoints is not None and self.moves is not None:
+            arrays.update(waypoints=self.waypoints, moves=self.moves)
         with atomic_path(path, suffix=".npz") as tmp:
-            np.savez_compressed(
-                tmp,
-                name=np.array(self.name),
-                occupancy=self.occupancy,
-                concentration=self.concentration,
-                wind=self.wind,
-                times=self.times,
-                source_cell=np.array(self.source_cell),
-                cell=np.array(self.cell),
-                steady_from_s=np.array(self.steady_from_s),
-                **({} if self.waypoints is None else {"waypoints": self.waypoints}),
-                **({} if self.moves is None else {"moves": self.moves}),
-            )
+            np.savez_compressed(tmp, **arrays)  # type: ignore[arg-type]
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> GridMaps:
@@ -398,9 +398,7 @@ class _GridArgs:
         return f"{self.cell}|{self.dilate_radius}" + ("|clearance" if self.clearance else "")
 
     def maps(self, field: Any) -> GridMaps:
-        return GridMaps.from_field(
-            field, self.cell, self.dilate_radius, clearance=self.clearance
-        )
+        return GridMaps.from_field(field, self.cell, self.dilate_radius, clearance=self.clearance)
 
 
 def _built_maps(scenario_file: Path, grid: _GridArgs) -> GridMaps:

@@ -247,9 +247,7 @@ def prepare_mission(
     scen: MissionScenario
     fld: MissionField
     if isinstance(scenario, str):
-        scen, fld, maps = load_navigation(
-            scenario, cfg.cell, params.footprint_radius, cfg.nav_grid
-        )
+        scen, fld, maps = load_navigation(scenario, cfg.cell, params.footprint_radius, cfg.nav_grid)
     else:
         if field is None:
             raise QuadgslError("prepare_mission: a scenario object needs its field")
@@ -293,10 +291,10 @@ def terrain_for_scenario(
     (with their heights), its STL meshes (:class:`~quadgsl.terrain.placed.PlacedMesh`: their top
     surface, as the occupancy grid sees them) and its rough ground. A scenario's
     ``terrain.region = (x0, y0, x1, y1)`` restricts the bumps to that rectangle (flat elsewhere,
-    with a one-bump-spacing cosine taper at the edges). ``rough_default``: a scenario without ``[terrain]`` gets the
-    :class:`quadgsl.scenario.TerrainParams` defaults (bumps everywhere). The masked heights are
-    written once to a heightfield file in ``cache`` (default ``$QUADGSL_CACHE`` or
-    ``~/.cache/quadgsl``) keyed by the terrain parameters."""
+    with a one-bump-spacing cosine taper at the edges). ``rough_default``: a scenario without
+    ``[terrain]`` gets the :class:`quadgsl.scenario.TerrainParams` defaults (bumps everywhere).
+    The masked heights are written once to a heightfield file in ``cache`` (default
+    ``$QUADGSL_CACHE`` or ``~/.cache/quadgsl``) keyed by the terrain parameters."""
     boxes = np.asarray(scenario.boxes_array(), dtype=float).reshape(-1, 5)
     heights = (
         np.asarray(scenario.box_heights(), dtype=float)

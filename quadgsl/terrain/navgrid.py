@@ -92,8 +92,7 @@ def navigation_grid(
     fine = cell / k
     clear = clearance_map((nx * cell, ny * cell), boxes, fine, meshes)
     fits = clear >= radius
-    blocks = fits.reshape(ny, k, nx, k).any(axis=(1, 3))
-    occ = ~blocks
+    occ = np.asarray(~fits.reshape(ny, k, nx, k).any(axis=(1, 3)))
     way = _waypoints(clear, fits, occ, cell, k, radius)
     moves = _moves(clear, occ, way, cell, fine, radius)
     return NavGrid(occ, way, moves, clear, float(cell), float(fine), float(radius))
