@@ -3,8 +3,9 @@
 Walks the robot with the three-layer controller for --seconds of simulated time on each terrain and,
 in the same run and on the same compiled model, times bare ``mujoco.mj_step`` with
 ``benchmarks/bench_physics.bare_step_speed``. Reports real-time factors (process CPU time, one
-core; wall time alongside) and the ratio full/bare (target: ratio >= 0.6 and full >= 50x real
-time), and
+core; wall time alongside) and the ratio full/bare (target: full >= 50x real time on the rough
+map with the legs' collision capsules, and the full stack >= 0.8 of its own walk's physics), with
+and without the capsules in the same run (--leg-collisions), and
 where a control period's CPU time goes (MuJoCo vs the Python controller/walker, a second pass).
 The controller's compiled code is loaded (or, on a fresh checkout, compiled) in a warm-up period
 before the clock starts. Last, ``Controller.step`` alone is timed compiled and as plain Python.
@@ -109,20 +110,24 @@ def parse_timesteps(ap: argparse.ArgumentParser, text: str) -> list[float]:
         ap.error(str(exc))
 
 
-def measure(kind: str, seconds: float, timestep: float | None) -> dict:
-    """Full stack and bare mj_step on the 10 x 10 m ``kind`` map at ``timestep`` (None: default)."""
+def measure(kind: str, seconds: float, timestep: float | None, leg_collisions: bool = True) -> dict:
+    """Full stack and bare mj_step on the 10 x 10 m ``kind`` map at ``timestep`` (None: default),
+    with or without the legs' collision capsules."""
     from bench_physics import bare_step_speed
 
+    from quadgsl.robot.params import RobotParams
     from quadgsl.robot.world import build_world
     from quadgsl.terrain.spec import TerrainSpec
 
     spec = TerrainSpec(size=(10.0, 10.0), kind=kind, seed=0)
-    world = build_world(spec, start=(2.0, 5.0, 0.0), timestep=timestep)
+    params = RobotParams(leg_collisions=leg_collisions)
+    world = build_world(spec, start=(2.0, 5.0, 0.0), params=params, timestep=timestep)
     full = full_stack_speed(world, seconds, start=(2.0, 5.0, 0.0))
     world.reset((2.0, 5.0, 0.0))
     bare = bare_step_speed(world, seconds)
     return {
         "timestep": world.timestep,
+        "leg_collisions": leg_collisions,
         "full_realtime_factor": full["cpu_realtime_factor"],
         "full_realtime_factor_wall": full["realtime_factor"],
         "bare_realtime_factor": bare["cpu_realtime_factor"],
@@ -182,8 +187,18 @@ def main(argv=None) -> int:
         help="comma-separated extra physics steps (s) to measure too, e.g. 0.002,0.005; the "
         "default step (ArenaParams.timestep) is always measured first",
     )
+    ap.add_argument(
+        "--leg-collisions",
+        default="on,off",
+        help="comma-separated on|off: measure with and/or without the legs' collision capsules "
+        "(default both, in this order; 'on' results are stored under the map's name, 'off' under "
+        "NAME_legs_off)",
+    )
     ap.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     args = ap.parse_args(argv)
+    legs = [v.strip() for v in args.leg_collisions.split(",") if v.strip()]
+    if not legs or any(v not in ("on", "off") for v in legs):
+        ap.error(f"--leg-collisions: expected on and/or off, got {args.leg_collisions!r}")
     import os
 
     from quadgsl import QuadgslError
@@ -197,29 +212,31 @@ def main(argv=None) -> int:
         "timestep": default,
         "other_timesteps": {},
     }
-    for ts in [None] + [t for t in extra if t != default]:
-        for kind in ("flat", "rough"):
-            try:
-                r = measure(kind, args.seconds, ts)
-            except QuadgslError as exc:  # e.g. a step that does not divide the control period
-                ap.error(str(exc))
-            if ts is None:
-                out[kind] = r
-            else:
-                out["other_timesteps"].setdefault(f"{ts:g}", {})[kind] = r
-            print(
-                f"{kind:5s} dt={r['timestep'] * 1e3:g} ms: "
-                f"full stack {r['full_realtime_factor']:.1f}x real time "
-                f"(wall {r['full_realtime_factor_wall']:.1f}x), "
-                f"bare mj_step {r['bare_realtime_factor']:.1f}x "
-                f"(wall {r['bare_realtime_factor_wall']:.1f}x), ratio {r['ratio']:.2f}; "
-                f"per {r['control_period_s'] * 1e3:g} ms control period: "
-                f"physics {r['physics_us_per_period']:.0f} us, "
-                f"Python {r['python_us_per_period']:.0f} us "
-                f"(this walk's physics alone {r['walk_physics_realtime_factor']:.1f}x, full/that "
-                f"{r['full_over_walk_physics']:.2f})",
-                flush=True,
-            )
+    runs = [(ts, kind, leg) for ts in [None] + [t for t in extra if t != default]
+            for kind in ("flat", "rough") for leg in legs]  # fmt: skip
+    for ts, kind, leg in runs:
+        try:
+            r = measure(kind, args.seconds, ts, leg_collisions=leg == "on")
+        except QuadgslError as exc:  # e.g. a step that does not divide the control period
+            ap.error(str(exc))
+        name = kind if leg == "on" else f"{kind}_legs_off"
+        if ts is None:
+            out[name] = r
+        else:
+            out["other_timesteps"].setdefault(f"{ts:g}", {})[name] = r
+        print(
+            f"{name:14s} dt={r['timestep'] * 1e3:g} ms: "
+            f"full stack {r['full_realtime_factor']:.1f}x real time "
+            f"(wall {r['full_realtime_factor_wall']:.1f}x), "
+            f"bare mj_step {r['bare_realtime_factor']:.1f}x "
+            f"(wall {r['bare_realtime_factor_wall']:.1f}x), ratio {r['ratio']:.2f}; "
+            f"per {r['control_period_s'] * 1e3:g} ms control period: "
+            f"physics {r['physics_us_per_period']:.0f} us, "
+            f"Python {r['python_us_per_period']:.0f} us "
+            f"(this walk's physics alone {r['walk_physics_realtime_factor']:.1f}x, full/that "
+            f"{r['full_over_walk_physics']:.2f})",
+            flush=True,
+        )
     out["controller_us_per_call"] = {
         "compiled": controller_call_us(),
         "python": controller_call_us_python(),

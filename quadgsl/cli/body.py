@@ -34,6 +34,28 @@ def controller_config(args: argparse.Namespace, command: str) -> Any:
     return ControllerConfig().with_values(A.controller_only(A.settings(args), command))
 
 
+def add_leg_collisions_option(p: argparse.ArgumentParser) -> None:
+    """``--no-leg-collisions``: the robot without its thigh and shank collision capsules."""
+    p.add_argument(
+        "--no-leg-collisions",
+        action="store_true",
+        help="drop the legs' collision capsules (thigh, shank): only the feet and the trunk "
+        "collide, and the legs pass through obstacles",
+    ): only feet and trunk collide, "
+        "as in the robot model before the capsules",
+    )
+
+
+def robot_params(args: argparse.Namespace) -> Any:
+    """The RobotParams of ``--no-leg-collisions`` (None: the default robot)."""
+    if not getattr(args, "no_leg_collisions", False):
+        return None
+    # the robot parameters pull in numpy: only when a handler runs
+    from quadgsl.robot.params import RobotParams
+
+    return RobotParams(leg_collisions=False)
+
+
 def cmd_walk(args: argparse.Namespace) -> int:
     ensure_gl_backend()  # before mujoco is first imported (the video needs the EGL context)
     # mujoco and the controller: imported when the command runs, not at registration
@@ -53,6 +75,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         body_control=not args.no_body_control,
         video=args.video,
         progress=not args.no_progress,
+        robot_params=robot_params(args),
     )
     m = res.metrics
     if args.log:
@@ -128,6 +151,7 @@ def _add_walk(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--no-body-control", action="store_true", help="disable the roll/pitch body PID")
     p.add_argument("--video", default=None, metavar="PATH.mp4", help="write an .mp4 of the walk")
     p.add_argument("--log", default=None, metavar="PATH", help="write the per-step logs (.npz)")
+    add_leg_collisions_option(p)
     A.add_config_options(p, SET_HELP)
     p.set_defaults(func=cmd_walk)
 

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from quadgsl.cli import args as A
+from quadgsl.cli.body import add_leg_collisions_option, robot_params
 from quadgsl.cli.search import POLICY_HELP
 from quadgsl.io import print_json
 
@@ -67,6 +68,7 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="give a scenario without a [terrain] table rough ground (bumps everywhere)",
     )
+    add_leg_collisions_option(p)
     A.add_config_options(p, SET_HELP)
     p.set_defaults(func=cmd_run)
 
@@ -124,6 +126,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         rough=args.rough,
         mission=mission,
         controller_config=controller,
+        robot_params=robot_params(args),
     )
     _print_summary(metrics, files)
     if args.json:

@@ -89,12 +89,14 @@ def run_and_save(
     rough: bool = False,
     mission: Mapping[str, Any] | None = None,
     controller_config: Any = None,
+    robot_params: Any = None,
 ) -> tuple[MissionResult, dict[str, Any], dict[str, str]]:
     """Validate, run one mission and write its outputs. Returns ``(result, metrics, files)`` where
     ``files`` maps an output kind to its path. ``mission``: MissionConfig overrides by field name;
-    ``controller_config``: the walking controller's ControllerConfig (None: the default)."""
+    ``controller_config``: the walking controller's ControllerConfig (None: the default);
+    ``robot_params``: the robot's RobotParams (None: the default)."""
     cfg = mission_config(mission, max_steps, rough)
-    setup = prepare_mission(scenario, policy, start, cfg)
+    setup = prepare_mission(scenario, policy, start, cfg, robot_params=robot_params)
     result = run_mission(
         setup, seed=seed, video=video, progress=progress, controller_config=controller_config
     )

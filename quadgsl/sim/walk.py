@@ -31,6 +31,7 @@ from tqdm import tqdm
 from quadgsl import QuadgslError
 from quadgsl.control.config import ControllerConfig
 from quadgsl.control.controller import Controller, RobotState, check_command
+from quadgsl.robot.params import DEFAULT_PARAMS, RobotParams
 from quadgsl.robot.world import World, build_world
 from quadgsl.sim.walk_log import LOG_FIELDS, WalkLog, record_period
 from quadgsl.sim.walk_metrics import WalkResult, walk_metrics
@@ -385,6 +386,7 @@ def run_walk(
     progress: bool = False,
     stop_on_fall: bool = True,
     timestep: float | None = None,
+    robot_params: RobotParams | None = None,
 ) -> WalkResult:
     """Walk for ``seconds`` of simulated time with the constant trunk-frame ``command (vx, vy, wz)``
     on ``terrain`` (``"flat"``, ``"rough"`` or a TerrainSpec); ``seed`` draws the rough bumps and
@@ -392,7 +394,8 @@ def run_walk(
     (``ControllerConfig().with_values({...})``); ``body_control=False`` disables the body PID;
     ``video``: an .mp4 path. Stops early when the robot falls (``stop_on_fall``). ``timestep``:
     the physics step (s; default ``ArenaParams.timestep``), the control period a whole multiple of
-    it. Raises QuadgslError for bad input or a diverged simulation."""
+    it. ``robot_params``: the robot (default ``RobotParams()``; e.g. ``leg_collisions=False``).
+    Raises QuadgslError for bad input or a diverged simulation."""
     wall0 = time.perf_counter()
     config = config or ControllerConfig()
     if not isinstance(config, ControllerConfig):
@@ -404,7 +407,7 @@ def run_walk(
     rng = np.random.default_rng(int(seed))
     spec = make_terrain(terrain, cmd, seconds, int(seed), params)
     pose = _start_pose(spec, cmd, seconds, rng, params)
-    world = build_world(spec, start=pose, timestep=timestep)
+    world = build_world(spec, start=pose, params=robot_params or DEFAULT_PARAMS, timestep=timestep)
     n = int(round(seconds / config.dt))
     walker = Walker(world, config, body_control=body_control, params=params, log_capacity=n + 1)
     recorder = None
