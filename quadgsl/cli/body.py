@@ -41,8 +41,6 @@ def add_leg_collisions_option(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="drop the legs' collision capsules (thigh, shank): only the feet and the trunk "
         "collide, and the legs pass through obstacles",
-    ): only feet and trunk collide, "
-        "as in the robot model before the capsules",
     )
 
 
