@@ -78,6 +78,9 @@ class GridBaseline:
     """Common state: the occupancy, visit counts and the obstacle-aware heading choice."""
 
     name: ClassVar[str] = "base"
+    #: Allowed moves ``(ny, nx, 8)`` of a clearance navigation grid (None: all between free cells);
+    #: set after ``reset``.
+    moves: np.ndarray | None = None
 
     def __init__(self, params: BaselineParams = BaselineParams()) -> None:
         self.p = params
@@ -88,10 +91,12 @@ class GridBaseline:
         self.cell = float(cell)
         self.visits = np.zeros(self.occ.shape, dtype=np.int32)
         self.heading = int(rng.integers(0, 8))
+        self.moves = None
 
     def free_headings(self, cell: Cell) -> np.ndarray:
-        """``(8,)`` bool: the headings whose next cell is inside the map and free."""
-        return free_headings(self.occ, cell)
+        """``(8,)`` bool: the headings whose next cell is inside the map and free (and an allowed
+        move)."""
+        return free_headings(self.occ, cell, self.moves)
 
     def closest_free(self, cell: Cell, want: int) -> int:
         """The free heading closest in angle to ``want`` (ties broken at random)."""

@@ -48,6 +48,9 @@ class ObservationBuilder:
         if occ.ndim != 2 or occ.size == 0:
             raise QuadgslError(f"occupancy must be a non-empty 2-D grid, got shape {occ.shape}")
         self.occupancy, self.cell, self.cfg = occ, float(cell), obs_cfg
+        #: Allowed moves ``(ny, nx, 8)`` bool of a clearance navigation grid (None: every move
+        #: between free cells).
+        self.moves: np.ndarray | None = None
         self._buf = np.zeros((64, len(self._FIELDS)), dtype=np.float64)
         self.n = 0
 
@@ -88,7 +91,7 @@ class ObservationBuilder:
 
     def free_headings(self, position: Position) -> np.ndarray:
         """``(8,)`` bool: headings whose next cell is inside the map and free."""
-        return free_headings(self.occupancy, self.cell_of(position))
+        return free_headings(self.occupancy, self.cell_of(position), self.moves)
 
     def build(self, position: Position) -> np.ndarray:
         """The ``(5, N, N)`` float32 window centred on the cell of ``position``, its values rounded

@@ -327,6 +327,14 @@ class RobotPolicy:
             self.builder = ObservationBuilder(self.occupancy, self.cell, cfg)
             self.policy.reset(policy_info(self.occupancy, self.cell, rng, cfg))
 
+    def set_moves(self, moves: np.ndarray | None) -> None:
+        """After :meth:`reset`: the allowed moves ``(ny, nx, 8)`` bool of a clearance navigation
+        grid, so that the safe mask and the baselines' free headings respect them."""
+        if self._baseline is not None:
+            self._baseline.moves = moves
+        if self.builder is not None:
+            self.builder.moves = moves
+
     def _cell(self, position: Position) -> tuple[int, int]:
         ny, nx = self.occupancy.shape
         ix = int(np.clip(np.floor(position[0] / self.cell), 0, nx - 1))

@@ -364,8 +364,12 @@ def _save_regional_heights(path: Path, spec: TerrainSpec, tp: TerrainParams) -> 
 
 
 def reset_policy(policy: HeadingPolicy, rng: np.random.Generator, setup: MissionSetup) -> None:
-    """Start an episode: the known occupancy, the cell size and the policy's generator."""
+    """Start an episode: the known occupancy (and the allowed moves of a clearance grid), the cell
+    size and the policy's generator."""
     policy.reset(setup.occupancy, setup.cfg.cell, rng)
+    set_moves = getattr(policy, "set_moves", None)
+    if set_moves is not None and setup.maps.moves is not None:
+        set_moves(setup.maps.moves)
 
 
 def policy_act(
