@@ -2,14 +2,15 @@
 
 One mission = one episode of the grid environment played by the MuJoCo robot:
 
-1. The robot stands at the start cell centre on the scenario's rugged map (heightfield bumps and
-   obstacle blocks). The navigation grid is the scenario's occupancy, dilated by the robot's
-   footprint radius (:attr:`quadgsl.robot.params.RobotParams.footprint_radius`), and is known.
+1. The robot stands at the start cell's waypoint on the scenario's rugged map (heightfield bumps,
+   obstacle blocks and meshes). The navigation grid fits the robot's footprint radius
+   (:attr:`quadgsl.robot.params.RobotParams.footprint_radius`; :mod:`quadgsl.terrain.navgrid`,
+   ``MissionConfig.nav_grid``) and is known.
 2. At each decision the policy reads the reading recorded at the robot's cell
    (:class:`CellObservation`; a DQN policy builds its window observation from these with the
    deployment :class:`~quadgsl.search.deploy.ObservationBuilder`) and picks one of 8 headings
    (:data:`quadgsl.search.maps.HEADING_STEPS`: 0 = east, counter-clockwise in 45° steps).
-3. The robot walks to the centre of the neighbouring cell in that heading under the three-layer
+3. The robot walks to the waypoint of the neighbouring cell in that heading under the three-layer
    controller. It is omnidirectional: the body is not turned; a body-frame velocity command points
    at the target centre from the *current* trunk position (so drift is corrected continuously) and a
    small yaw-rate feedback holds the start yaw

@@ -120,7 +120,7 @@ def check_start_cell(
     xy: tuple[float, float], occupancy: np.ndarray, cell: float, label: str, scenario_name: str
 ) -> tuple[int, int]:
     """The free grid cell holding ``xy``; a :class:`QuadgslError` when it is off the map or blocked
-    (inside an obstacle dilated by the robot's footprint)."""
+    (no room for the robot's footprint in it on the navigation grid)."""
     ny, nx = occupancy.shape
     x, y = xy
     if not (0.0 <= x < nx * cell and 0.0 <= y < ny * cell):
@@ -132,7 +132,7 @@ def check_start_cell(
     if occupancy[c]:
         raise QuadgslError(
             f"start {label} = ({x:g}, {y:g}) m lies in an obstacle of scenario {scenario_name!r} "
-            f"(cell (iy, ix) = {c} is blocked once obstacles are dilated by the robot's footprint)"
+            f"(cell (iy, ix) = {c} has no room for the robot's footprint on the navigation grid)"
         )
     return c
 

@@ -1,7 +1,9 @@
-"""2-D occupancy grids of a map, dilated by the robot's footprint: the navigation layer's grid.
+"""2-D occupancy grids of a map, obstacles optionally dilated by the robot's footprint.
 
-:func:`occupancy_grid` is the one occupancy builder: scenarios, terrain maps, fields and the search
-grids all reduce to it. Conventions (docs/design.md): grid index ``(row, col) = (iy, ix)``; cell
+:func:`occupancy_grid` is the one occupancy builder and :func:`rasterize_boxes` (with
+:func:`quadgsl.terrain.mesh.rasterize_meshes`) the one rasteriser: scenarios, terrain maps,
+fields, the search grids and the clearance navigation grid (:mod:`quadgsl.terrain.navgrid`) all
+reduce to them. Conventions (docs/design.md): grid index ``(row, col) = (iy, ix)``; cell
 centres at ``((ix + 0.5) * cell, (iy + 0.5) * cell)`` in the world frame whose origin is the map's
 south-west corner (x east, y north).
 """
