@@ -39,6 +39,8 @@ def _coerce(name: str, annotation: str, raw: Any) -> Any:
             if low in _TRUE + _FALSE:
                 return low in _TRUE
             raise ValueError
+        if annotation.startswith("str"):
+            return str(raw)
         if annotation.startswith("int"):
             if isinstance(raw, float) and not raw.is_integer():
                 raise ValueError
