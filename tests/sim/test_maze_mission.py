@@ -33,7 +33,7 @@ def maze_setup(cfg: M.MissionConfig | None = None) -> M.MissionSetup:
 def test_the_maze_far_corner_is_reachable_on_the_mission_grid():
     setup = maze_setup()
     assert np.isfinite(setup.shortest_m) and setup.shortest_m > 40.0
-    with pytest.raises(QuadgslError, match=r"blocked|cannot be reached"):
+    with pytest.raises(QuadgslError, match=r"no room|cannot be reached"):
         maze_setup(M.MissionConfig(nav_grid="dilate"))
 
 
