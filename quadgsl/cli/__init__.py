@@ -33,6 +33,7 @@ from quadgsl.cli.args import (
 COMMAND_MODULES: tuple[str, ...] = (
     "quadgsl.cli.body",  # walk, posture
     "quadgsl.cli.mission",  # run, demo
+    "quadgsl.cli.replay",  # replay, view
     "quadgsl.cli.fields",  # fields, import
     "quadgsl.cli.search",  # train, eval, export
     "quadgsl.cli.experiments",  # sweep, campaign

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import Any
 
 from quadgsl import QuadgslError, ensure_gl_backend
@@ -53,11 +54,14 @@ def cmd_walk(args: argparse.Namespace) -> int:
         body_control=not args.no_body_control,
         video=args.video,
         progress=not args.no_progress,
+        replay=bool(args.log),
     )
     m = res.metrics
     if args.log:
         _write_log(args.log, res.logs)
         m["log"] = str(args.log)
+        contacts = _write_contact_plot(args.log, res.logs)
+        m["files"] = {"log": str(args.log), "contacts": str(contacts)}
     print(
         f"walk {m['terrain']} command {m['commanded']} for {m['sim_seconds']:.1f} s: achieved "
         f"[{m['achieved'][0]:.3f}, {m['achieved'][1]:.3f}, {m['achieved'][2]:.3f}], roll/pitch RMS "
@@ -75,6 +79,25 @@ def _write_log(path: str, logs: dict[str, Any]) -> None:
 
     with atomic_path(path, suffix=".npz") as tmp:
         np.savez(tmp, **logs)
+
+
+def contact_plot_path(log: str) -> Path:
+    """Where ``walk --log LOG`` writes its contact-schedule plot: ``LOG``'s stem +
+    ``_contacts.png``."""
+    p = Path(log)
+    return p.with_name(p.stem + "_contacts.png")
+
+
+def _write_contact_plot(log: str, logs: dict[str, Any]) -> Path:
+    # matplotlib: only when a log is written
+    from quadgsl.sim.plots import plot_contact_schedule
+
+    return plot_contact_schedule(
+        contact_plot_path(log),
+        logs["replay_t"],
+        logs["replay_touch"] > 0.0,
+        title="contact schedule (stance bars; duty factor at the right)",
+    )
 
 
 def cmd_posture(args: argparse.Namespace) -> int:
@@ -127,7 +150,13 @@ def _add_walk(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--no-body-control", action="store_true", help="disable the roll/pitch body PID")
     p.add_argument("--video", default=None, metavar="PATH.mp4", help="write an .mp4 of the walk")
-    p.add_argument("--log", default=None, metavar="PATH", help="write the per-step logs (.npz)")
+    p.add_argument(
+        "--log",
+        default=None,
+        metavar="PATH",
+        help="write the per-step logs and the replay data (.npz; quadgsl replay reads it) and "
+        "a contact-schedule plot beside it (LOG_contacts.png)",
+    )
     A.add_config_options(p, SET_HELP)
     p.set_defaults(func=cmd_walk)
 

@@ -168,4 +168,40 @@ def plot_concentration(
     if decision_times is not None and decision_readings is not None and len(decision_times):
         ax.plot(decision_times, decision_readings, "o", ms=3, color="k", label="recorded per cell")
     ax.legend(loc="upper left", fontsize=8)
-    return _finish(plt, fig, ax, path, f"measured concentration ({unit})", title)
+    # two lines: a long unit ("ppm above background") on one line is taller than the axes
+    return _finish(plt, fig, ax, path, f"measured concentration\n({unit})", title)
+
+
+def plot_contact_schedule(
+    path: str | Path,
+    times: np.ndarray,
+    contacts: np.ndarray,
+    legs: tuple[str, ...] = ("FL", "FR", "RL", "RR"),
+    title: str = "",
+    style: PlotStyle = PlotStyle(),
+) -> Path:
+    """The gait's contact schedule: one row per foot, a bar wherever it is in stance.
+    ``times (N,)`` s (equally spaced log ticks), ``contacts (N, len(legs))`` bool."""
+    t = np.asarray(times, dtype=float).reshape(-1)
+    c = np.asarray(contacts, dtype=bool).reshape(len(t), -1)
+    plt, fig, ax = _figure(style, aspect=0.35)
+    half = 0.5 * float(np.median(np.diff(t))) if len(t) > 1 else 0.005
+    colors = ("tab:blue", "tab:orange", "tab:green", "tab:red")
+    for j in range(len(legs)):
+        edges = np.diff(np.concatenate([[0], c[:, j].astype(np.int8), [0]]))
+        starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+        bars = [(t[a] - half, t[b] - t[a] + 2 * half) for a, b in zip(starts, ends)]
+        row = len(legs) - 1 - j  # first leg on top
+        ax.broken_barh(bars, (row - 0.35, 0.7), color=colors[j % len(colors)])
+        duty = float(c[:, j].mean()) if len(c) else 0.0
+        ax.text(1.005, (row + 0.5) / len(legs), f"{duty:.0%}", transform=ax.transAxes, va="center")
+    ax.set_yticks(range(len(legs)), list(reversed(legs)))
+    ax.set_ylim(-0.6, len(legs) - 0.4)
+    if len(t):
+        ax.set_xlim(t[0] - half, t[-1] + half)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("foot in stance")
+    ax.grid(axis="x", alpha=0.3)
+    if title:
+        ax.set_title(title, fontsize=10)
+    return _save(plt, fig, path)

@@ -50,6 +50,8 @@ _headless_fallback()
 
 #: A callback ``fn(scene: mujoco.MjvScene, data: mujoco.MjData) -> None`` adding geoms to a frame.
 GeomCallback = Callable[["mujoco.MjvScene", "mujoco.MjData"], None]
+#: A callback ``fn(frame)`` drawing into a rendered ``(height, width, 3) uint8`` frame in place.
+FrameCallback = Callable[[np.ndarray], None]
 
 
 @dataclass(frozen=True)
@@ -220,6 +222,7 @@ class VideoRecorder:
         else:
             self.camera = int(camera)
         self._callbacks: list[GeomCallback] = []
+        self._overlays: list[FrameCallback] = []
         self._next_t = 0.0
         self.frames_written = 0
         self._tmpdir: str | None = None
@@ -244,12 +247,23 @@ class VideoRecorder:
         """Register ``callback(scene, data)``, called after the scene update of every frame."""
         self._callbacks.append(callback)
 
+    def overlay(self, callback: FrameCallback) -> None:
+        """Register ``callback(frame)``, drawing into every rendered frame (text, a compass)."""
+        self._overlays.append(callback)
+
     def render(self) -> np.ndarray:
         """The current frame ``(height, width, 3) uint8`` (not written to the video)."""
         self.renderer.update_scene(self.world.data, self.camera, self.option)
         for fn in self._callbacks:
             fn(self.renderer.scene, self.world.data)
-        return self.renderer.render()
+        frame: np.ndarray = self.renderer.render()
+        for draw in self._overlays:
+            draw(frame)
+        return frame
+
+    def gl_camera(self) -> mujoco.MjvGLCamera:
+        """The camera of the last :meth:`render` (its pose and frustum, for projections)."""
+        return self.renderer.scene.camera[0]
 
     def capture(self) -> np.ndarray:
         """Render the current state, append it to the video and return it ``(height, width, 3)``

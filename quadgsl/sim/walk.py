@@ -32,6 +32,7 @@ from quadgsl import QuadgslError
 from quadgsl.control.config import ControllerConfig
 from quadgsl.control.controller import Controller, RobotState, check_command
 from quadgsl.robot.world import World, build_world
+from quadgsl.sim.replay import walk_recorder
 from quadgsl.sim.walk_log import LOG_FIELDS, WalkLog, record_period
 from quadgsl.sim.walk_metrics import WalkResult, walk_metrics
 from quadgsl.terrain.spec import TerrainSpec
@@ -155,6 +156,8 @@ class Walker:
         self._log_power_slip = bool(params.log_power_slip)
         self._ground_top_of: tuple = (None, None)  # (terrain, upper bound of its ground height)
         self.log = WalkLog(log_capacity)
+        #: an optional replay recorder (quadgsl.sim.replay.RunRecorder), ticked once per period
+        self.recorder: Any = None
         self._warn0 = 0
         self.reset_log()
 
@@ -247,6 +250,8 @@ class Walker:
             dt,
         )
         log.n += 1
+        if self.recorder is not None:
+            self.recorder.tick(t)
         if n % self.params.check_every == 0:
             self.check()
 
@@ -385,6 +390,7 @@ def run_walk(
     progress: bool = False,
     stop_on_fall: bool = True,
     timestep: float | None = None,
+    replay: bool = False,
 ) -> WalkResult:
     """Walk for ``seconds`` of simulated time with the constant trunk-frame ``command (vx, vy, wz)``
     on ``terrain`` (``"flat"``, ``"rough"`` or a TerrainSpec); ``seed`` draws the rough bumps and
@@ -392,7 +398,8 @@ def run_walk(
     (``ControllerConfig().with_values({...})``); ``body_control=False`` disables the body PID;
     ``video``: an .mp4 path. Stops early when the robot falls (``stop_on_fall``). ``timestep``:
     the physics step (s; default ``ArenaParams.timestep``), the control period a whole multiple of
-    it. Raises QuadgslError for bad input or a diverged simulation."""
+    it. ``replay``: also record the run for replay (``quadgsl.sim.replay``; its ``replay_*``
+    arrays join ``logs``). Raises QuadgslError for bad input or a diverged simulation."""
     wall0 = time.perf_counter()
     config = config or ControllerConfig()
     if not isinstance(config, ControllerConfig):
@@ -407,6 +414,10 @@ def run_walk(
     world = build_world(spec, start=pose, timestep=timestep)
     n = int(round(seconds / config.dt))
     walker = Walker(world, config, body_control=body_control, params=params, log_capacity=n + 1)
+    if replay:
+        walker.recorder = walk_recorder(
+            walker, pose, n + 1, seed=int(seed), command=list(cmd), body_control=body_control
+        )
     recorder = None
     if video:
         from quadgsl.sim.render import VideoRecorder  # local: mujoco rendering
@@ -444,4 +455,7 @@ def run_walk(
         "video": str(video) if video else None,
         **metrics,
     }
-    return WalkResult(metrics=metrics, logs=walker.log.as_dict())
+    logs = walker.log.as_dict()
+    if walker.recorder is not None:
+        logs.update(walker.recorder.arrays())
+    return WalkResult(metrics=metrics, logs=logs)

@@ -188,4 +188,8 @@
     <jointvel name="RR_hip_vel" joint="RR_hip"/>
     <jointvel name="RR_knee_vel" joint="RR_knee"/>
   </sensor>
+  <keyframe>
+    <key name="home" qpos="0 0 0.19 1 0 0 0 0 0.8 -1.5 0 0.8 -1.5 0 0.8 -1.5 0 0.8 -1.5"
+      ctrl="0 0.8 -1.5 0 0.8 -1.5 0 0.8 -1.5 0 0.8 -1.5"/>
+  </keyframe>
 </mujoco>
