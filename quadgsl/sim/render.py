@@ -257,8 +257,9 @@ class VideoRecorder:
         for fn in self._callbacks:
             fn(self.renderer.scene, self.world.data)
         frame: np.ndarray = self.renderer.render()
-        for draw in self._overlays:
-            draw(frame)
+        if frame.dtype == np.uint8:  # not a segmentation or depth render
+            for draw in self._overlays:
+                draw(frame)
         return frame
 
     def gl_camera(self) -> mujoco.MjvGLCamera:

@@ -188,6 +188,8 @@
     <jointvel name="RR_hip_vel" joint="RR_hip"/>
     <jointvel name="RR_knee_vel" joint="RR_knee"/>
   </sensor>
+  <!-- Standing: the nominal stance (abduction, hip, knee) = (0, 0.8, -1.5) rad, trunk centre 0.19 m up,
+       servo targets at the stance. Load with mj_resetDataKeyframe(model, data, 0). -->
   <keyframe>
     <key name="home" qpos="0 0 0.19 1 0 0 0 0 0.8 -1.5 0 0.8 -1.5 0 0.8 -1.5 0 0.8 -1.5"
       ctrl="0 0.8 -1.5 0 0.8 -1.5 0 0.8 -1.5 0 0.8 -1.5"/>

@@ -26,8 +26,5 @@
       conaffinity="0"/>
   </worldbody>
 
-  <keyframe>
-    <key name="home" qpos="0 0 0.19 1 0 0 0 0 0.8 -1.5 0 0.8 -1.5 0 0.8 -1.5 0 0.8 -1.5"
-      ctrl="0 0.8 -1.5 0 0.8 -1.5 0 0.8 -1.5 0 0.8 -1.5"/>
-  </keyframe>
+  <!-- the `home` keyframe (standing) is in robot.xml -->
 </mujoco>
