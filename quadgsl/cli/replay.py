@@ -140,3 +140,32 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     v.add_argument("scenario", metavar="SCENARIO", help="flat | rough | scenario | LOG.npz")
     v.set_defaults(func=cmd_view)
+
+
+def add_video_option(parser: argparse.ArgumentParser) -> None:
+    """``--video FILE.mp4`` (and ``--video-from`` / ``--video-to`` field seconds) for ``fields
+    show``: the plume alone over time (:func:`write_field_video`)."""
+    parser.add_argument(
+        "--video",
+        default=None,
+        metavar="FILE.mp4",
+        help="write a top-down MP4 of the field's filaments over time",
+    )
+    parser.add_argument(
+        "--video-from", type=A.non_negative_float, default=0.0, help="first field second (0)"
+    )
+    parser.add_argument(
+        "--video-to", type=A.positive_float, default=None, help="last field second (its end)"
+    )
+
+
+def write_field_video(field: Any, args: argparse.Namespace) -> dict[str, Any] | None:
+    """Write ``args.video`` for ``field`` (a loaded Field) when asked; returns the video's summary
+    (:func:`quadgsl.sim.plume_video.write_plume_video`) or None."""
+    if not getattr(args, "video", None):
+        return None
+    A.check_output(args.video, "--video", "file", suffix=".mp4")
+    # the video writer (mediapy, Pillow): only when a video is asked for
+    from quadgsl.sim.plume_video import write_plume_video
+
+    return write_plume_video(field, args.video, args.video_from, args.video_to)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -32,7 +32,9 @@ class MissionResult:
     ``sample_t (S,)``, ``sample_gas (S,)`` e-nose samples (sensor unit), ``sample_xyz (S, 3)`` the
     enose site position of each sample; ``cells (K+1, 2)`` visited decision cells ``(iy, ix)``,
     ``cell_t (K+1,)`` arrival times, ``cell_gas (K+1,)`` recorded readings, ``cell_wind (K+1, 2)``
-    recorded world-frame wind, ``actions (K,)`` chosen headings.
+    recorded world-frame wind, ``actions (K,)`` chosen headings; ``replay``: the run's replay
+    recording (``replay_*`` arrays of :class:`quadgsl.sim.replay.RunRecorder`: every control
+    period's servo targets, qpos/qvel/forces/touch at ``log_hz``, the initial state, the meta).
     """
 
     scenario: str
@@ -67,6 +69,8 @@ class MissionResult:
     cell_gas: np.ndarray = field(default_factory=lambda: np.zeros(0))
     cell_wind: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     actions: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    #: the replay recording (:mod:`quadgsl.sim.replay`: ``replay_*`` arrays), saved beside the logs
+    replay: dict[str, np.ndarray] = field(default_factory=dict)
 
     ARRAYS: ClassVar[tuple[str, ...]] = (
         "source_xyz",
@@ -85,7 +89,11 @@ class MissionResult:
 
     def metrics(self) -> dict[str, Any]:
         """The scalar metrics (JSON-ready)."""
-        d = {k: v for k, v in asdict(self).items() if k not in self.ARRAYS}
+        d = {
+            f.name: getattr(self, f.name)
+            for f in fields(self)
+            if f.name not in self.ARRAYS and f.name != "replay"
+        }
         d["start"] = [float(self.start[0]), float(self.start[1])]
         for k, v in d.items():
             if isinstance(v, float) and not math.isfinite(v):
@@ -96,6 +104,7 @@ class MissionResult:
         """Write the logs and metrics to ``path`` (npz, no pickles)."""
         arrays: dict[str, Any] = {k: np.asarray(getattr(self, k)) for k in self.ARRAYS}
         arrays["metrics_json"] = np.array(json.dumps(self.metrics()))
+        arrays.update(self.replay)
         with atomic_path(path) as tmp:
             np.savez_compressed(tmp, **arrays)
         return Path(path)

@@ -35,6 +35,7 @@ from quadgsl.sim.mission_setup import (
     terrain_for_scenario,
 )
 from quadgsl.sim.mission_video import MissionVideo
+from quadgsl.sim.replay import mission_recorder
 from quadgsl.sim.walk import LOG_FIELDS, Walker, WalkParams
 
 #: End reasons that end the episode inside the task (Gymnasium ``terminated``).
@@ -145,6 +146,7 @@ class Mission:
         self.body = Walker(
             self.world, self.controller_config, params=WalkParams(log_power_slip=False)
         )
+        self.body.recorder = mission_recorder(self.body, (x0, y0, 0.0), cfg, setup.scenario.name)
         lim = self.body.config.limits
         self._limits = (float(lim.max_vx), float(lim.max_vy))
         self._data = self.world.data
@@ -155,7 +157,7 @@ class Mission:
         if self.policy is not None:
             reset_policy(self.policy, policy_rng, setup)
         if self.video:
-            self._recorder = MissionVideo(self.world, self.video, setup, cfg)
+            self._recorder = MissionVideo(self.world, self.video, setup, cfg, mission=self)
         self._reset_state()
         self._started = True
         self._settle()
@@ -287,6 +289,7 @@ class Mission:
         res.cell_gas = np.asarray(self.cell_gas, dtype=float)
         res.cell_wind = np.asarray(self.cell_wind, dtype=float).reshape(-1, 2)
         res.actions = np.asarray(self.actions, dtype=int)
+        res.replay = body.recorder.arrays()
         res.path_length_m = self.path_length_m()
         res.grid_path_length_m = float(self.grid_length_m)
         res.shortest_m = setup.shortest_m

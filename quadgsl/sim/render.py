@@ -158,6 +158,29 @@ def add_polyline(
     return n
 
 
+def add_box(
+    scene: mujoco.MjvScene,
+    centre: np.ndarray,
+    half_sizes: np.ndarray,
+    rgba: tuple[float, float, float, float],
+) -> int:
+    """Append an axis-aligned box at ``centre (3,)`` with ``half_sizes (3,)`` (world, m); returns
+    1, or 0 when the scene is full."""
+    if scene.ngeom >= scene.maxgeom:
+        return 0
+    g = scene.geoms[scene.ngeom]
+    mujoco.mjv_initGeom(
+        g,
+        int(mujoco.mjtGeom.mjGEOM_BOX),
+        np.asarray(half_sizes, dtype=float),
+        np.asarray(centre, dtype=float),
+        np.eye(3).ravel(),
+        np.asarray(rgba, dtype=np.float32),
+    )
+    scene.ngeom += 1
+    return 1
+
+
 class VideoRecorder:
     """Record frames of ``world`` (a :class:`quadgsl.robot.world.World`) into an mp4.
 
@@ -254,8 +277,14 @@ class VideoRecorder:
     def render(self) -> np.ndarray:
         """The current frame ``(height, width, 3) uint8`` (not written to the video)."""
         self.renderer.update_scene(self.world.data, self.camera, self.option)
+        scene = self.renderer.scene
+        n_model = scene.ngeom
         for fn in self._callbacks:
-            fn(self.renderer.scene, self.world.data)
+            fn(scene, self.world.data)
+        if getattr(self.renderer, "_segmentation_rendering", False):
+            geoms = scene.geoms
+            for i in range(n_model, scene.ngeom):  # extra geoms are not model objects
+                geoms[i].segid = -1
         frame: np.ndarray = self.renderer.render()
         if frame.dtype == np.uint8:  # not a segmentation or depth render
             for draw in self._overlays:

@@ -301,3 +301,16 @@ def walk_recorder(
     )
     rec.start()
     return rec
+
+
+def mission_recorder(
+    walker: Any, start: tuple[float, float, float], cfg: Any, scenario: str
+) -> RunRecorder:
+    """A started recorder of a mission's walker: ctrl every period, the state at ``cfg.log_hz``;
+    the meta keeps the scenario name and the walker time of the launch (``cfg.settle_s``)."""
+    world = walker.world
+    every = max(1, int(round(1.0 / (float(cfg.log_hz) * walker.dt))))
+    meta = world_meta(world, "mission", start, scenario=scenario, launch_t=float(cfg.settle_s))
+    rec = RunRecorder(world, meta, walker.dt, every, capacity=4096)
+    rec.start()
+    return rec
