@@ -7,7 +7,7 @@ called once per control period (the walker's log tick). It keeps
   warm start, ctrl, applied forces) taken just before the first recorded period;
 - ``ctrl (K, nu)``: the servo targets applied during every control period (all of them, so
   that the run re-simulates exactly);
-- at the log rate (every ``state_every`` periods): ``t (N,)`` walker time (s), ``qpos (N, nq)``,
+- at the log rate (at the end of every ``state_every``-th period): ``t (N,)`` walker time (s), ``qpos (N, nq)``,
   ``qvel (N, nv)``, ``force (N, 12)`` actuator forces (N·m) and ``touch (N, 4)`` foot touch-sensor
   forces (N; > 0 = in contact, legs FL, FR, RL, RR);
 - ``meta``: the model's identity (terrain spec, start pose, physics step, robot parameters, the
@@ -159,7 +159,7 @@ class RunRecorder:
         d = self._d
         self._ctrl[self.k] = d.ctrl
         self.k += 1
-        if (self.k - 1) % self.state_every:
+        if self.k % self.state_every:
             return
         n = self.n
         if n == len(self._t):
@@ -284,7 +284,7 @@ def resimulate(run: ReplayRun, world: World | None = None) -> tuple[np.ndarray, 
     for k, ctrl in enumerate(run.ctrl):
         d.ctrl[:] = ctrl
         mujoco.mj_step(m, d, substeps)
-        if k % every == 0 and n < len(qpos):
+        if (k + 1) % every == 0 and n < len(qpos):
             qpos[n] = d.qpos
             trunk[n] = xpos
             n += 1
