@@ -314,3 +314,9 @@ def mission_recorder(
     rec = RunRecorder(world, meta, walker.dt, every, capacity=4096)
     rec.start()
     return rec
+
+
+def replay_arrays(walker: Any) -> dict[str, np.ndarray]:
+    """The ``replay_*`` arrays of ``walker``'s recorder (empty without one)."""
+    rec = getattr(walker, "recorder", None)
+    return {} if rec is None else rec.arrays()

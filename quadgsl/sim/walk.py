@@ -32,7 +32,7 @@ from quadgsl import QuadgslError
 from quadgsl.control.config import ControllerConfig
 from quadgsl.control.controller import Controller, RobotState, check_command
 from quadgsl.robot.world import World, build_world
-from quadgsl.sim.replay import walk_recorder
+from quadgsl.sim.replay import replay_arrays, walk_recorder
 from quadgsl.sim.walk_log import LOG_FIELDS, WalkLog, record_period
 from quadgsl.sim.walk_metrics import WalkResult, walk_metrics
 from quadgsl.terrain.spec import TerrainSpec
@@ -455,7 +455,4 @@ def run_walk(
         "video": str(video) if video else None,
         **metrics,
     }
-    logs = walker.log.as_dict()
-    if walker.recorder is not None:
-        logs.update(walker.recorder.arrays())
-    return WalkResult(metrics=metrics, logs=logs)
+    return WalkResult(metrics=metrics, logs={**walker.log.as_dict(), **replay_arrays(walker)})
