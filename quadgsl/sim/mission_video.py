@@ -216,11 +216,11 @@ class MissionVideo:
 
     def overlay_lines(self) -> tuple[list[str], list[Arrow]]:
         """The overlay's text lines and compass arrows for the current frame."""
-        lines = [f"t = {self._t:6.1f} s   field time {self._tf:6.1f} s"]
-        arrows: list[Arrow] = []
         m = self.mission
+        arrows: list[Arrow] = []
         if m is None:
-            return lines, arrows
+            return [f"field time {self._tf:6.1f} s"], arrows
+        lines = [f"t = {self._t:6.1f} s   field time {self._tf:6.1f} s"]
         sensors = getattr(m, "sensors", None)
         gas = sensors.sample_gas[-1] if sensors is not None and sensors.sample_gas else None
         unit = sensors.gas_unit if sensors is not None else ""
