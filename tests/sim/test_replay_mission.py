@@ -6,24 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quadgsl.search.synthetic import SyntheticField, SyntheticScenario
 from quadgsl.sim import mission as M
 from quadgsl.sim.replay import load_run, resimulate
 
-TINY = SyntheticScenario(
-    name="tiny",
-    size=(3.0, 2.0),
-    boxes=((2.75, 1.75, 0.3, 0.3, 0.0),),
-    source_xyz=(0.25, 1.75, 0.3),
-    starts={"a": (2.25, 0.75)},
-)
-
 
 @pytest.fixture(scope="module")
-def mission_npz(tmp_path_factory):
-    setup = M.prepare_mission(
-        TINY, "random", "a", M.MissionConfig(max_steps=2), field=SyntheticField(TINY)
-    )
+def mission_npz(tiny_field, tmp_path_factory):
+    setup = M.prepare_mission(str(tiny_field), "random", "a", M.MissionConfig(max_steps=2))
     res = M.run_mission(setup, seed=0)
     path = tmp_path_factory.mktemp("mission") / "mission.npz"
     res.save_npz(path)
