@@ -11,7 +11,6 @@ from typing import Any
 
 from quadgsl import QuadgslError, ensure_gl_backend
 from quadgsl.cli import args as A
-from quadgsl.envs.render import has_display
 from quadgsl.io import print_json
 
 
@@ -78,6 +77,8 @@ def view_world(spec: str) -> tuple[Any, Any]:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
+    from quadgsl.envs.render import has_display  # local: numpy, only when the command runs
+
     if not has_display():
         raise QuadgslError(
             "quadgsl view needs a display (DISPLAY / WAYLAND_DISPLAY is not set); on a headless "
