@@ -78,7 +78,8 @@ def test_robot_file_keeps_the_menagerie_element_order_and_classes():
 
     root = ET.parse(ROBOT_XML).getroot()
     order = [child.tag for child in root]
-    assert order == ["compiler", "option", "default", "asset", "worldbody", "actuator", "sensor"]
+    menagerie = "compiler option default asset worldbody actuator sensor keyframe"
+    assert order == menagerie.split()
     assert root.find("option").get("integrator") == "Euler"
     assert root.find("option").get("timestep") == "0.002"
     classes = {d.get("class") for d in root.iter("default")}
