@@ -7,9 +7,9 @@ called once per control period (the walker's log tick). It keeps
   warm start, ctrl, applied forces) taken just before the first recorded period;
 - ``ctrl (K, nu)``: the servo targets applied during every control period (all of them, so
   that the run re-simulates exactly);
-- at the log rate (at the end of every ``state_every``-th period): ``t (N,)`` walker time (s), ``qpos (N, nq)``,
-  ``qvel (N, nv)``, ``force (N, 12)`` actuator forces (N·m) and ``touch (N, 4)`` foot touch-sensor
-  forces (N; > 0 = in contact, legs FL, FR, RL, RR);
+- at the log rate (at the end of every ``state_every``-th period): ``t (N,)`` walker time (s),
+  ``qpos (N, nq)``, ``qvel (N, nv)``, ``force (N, 12)`` actuator forces (N·m) and ``touch (N, 4)``
+  foot touch-sensor forces (N; > 0 = in contact, legs FL, FR, RL, RR);
 - ``meta``: the model's identity (terrain spec, start pose, physics step, robot parameters, the
   SHA-256 of the compiled model) and what kind of run it was.
 
