@@ -50,6 +50,8 @@ _headless_fallback()
 
 #: A callback ``fn(scene: mujoco.MjvScene, data: mujoco.MjData) -> None`` adding geoms to a frame.
 GeomCallback = Callable[["mujoco.MjvScene", "mujoco.MjData"], None]
+#: A callback ``fn(frame)`` drawing into a rendered ``(height, width, 3) uint8`` frame in place.
+FrameCallback = Callable[[np.ndarray], None]
 
 
 @dataclass(frozen=True)
@@ -156,6 +158,29 @@ def add_polyline(
     return n
 
 
+def add_box(
+    scene: mujoco.MjvScene,
+    centre: np.ndarray,
+    half_sizes: np.ndarray,
+    rgba: tuple[float, float, float, float],
+) -> int:
+    """Append an axis-aligned box at ``centre (3,)`` with ``half_sizes (3,)`` (world, m); returns
+    1, or 0 when the scene is full."""
+    if scene.ngeom >= scene.maxgeom:
+        return 0
+    g = scene.geoms[scene.ngeom]
+    mujoco.mjv_initGeom(
+        g,
+        int(mujoco.mjtGeom.mjGEOM_BOX),
+        np.asarray(half_sizes, dtype=float),
+        np.asarray(centre, dtype=float),
+        np.eye(3).ravel(),
+        np.asarray(rgba, dtype=np.float32),
+    )
+    scene.ngeom += 1
+    return 1
+
+
 class VideoRecorder:
     """Record frames of ``world`` (a :class:`quadgsl.robot.world.World`) into an mp4.
 
@@ -220,6 +245,7 @@ class VideoRecorder:
         else:
             self.camera = int(camera)
         self._callbacks: list[GeomCallback] = []
+        self._overlays: list[FrameCallback] = []
         self._next_t = 0.0
         self.frames_written = 0
         self._tmpdir: str | None = None
@@ -244,12 +270,30 @@ class VideoRecorder:
         """Register ``callback(scene, data)``, called after the scene update of every frame."""
         self._callbacks.append(callback)
 
+    def overlay(self, callback: FrameCallback) -> None:
+        """Register ``callback(frame)``, drawing into every rendered frame (text, a compass)."""
+        self._overlays.append(callback)
+
     def render(self) -> np.ndarray:
         """The current frame ``(height, width, 3) uint8`` (not written to the video)."""
         self.renderer.update_scene(self.world.data, self.camera, self.option)
+        scene = self.renderer.scene
+        n_model = scene.ngeom
         for fn in self._callbacks:
-            fn(self.renderer.scene, self.world.data)
-        return self.renderer.render()
+            fn(scene, self.world.data)
+        if getattr(self.renderer, "_segmentation_rendering", False):
+            geoms = scene.geoms
+            for i in range(n_model, scene.ngeom):  # extra geoms are not model objects
+                geoms[i].segid = -1
+        frame: np.ndarray = self.renderer.render()
+        if frame.dtype == np.uint8:  # not a segmentation or depth render
+            for draw in self._overlays:
+                draw(frame)
+        return frame
+
+    def gl_camera(self) -> mujoco.MjvGLCamera:
+        """The camera of the last :meth:`render` (its pose and frustum, for projections)."""
+        return self.renderer.scene.camera[0]
 
     def capture(self) -> np.ndarray:
         """Render the current state, append it to the video and return it ``(height, width, 3)``

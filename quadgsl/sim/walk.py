@@ -33,6 +33,7 @@ from quadgsl.control.config import ControllerConfig
 from quadgsl.control.controller import Controller, RobotState, check_command
 from quadgsl.robot.params import DEFAULT_PARAMS, RobotParams
 from quadgsl.robot.world import World, build_world
+from quadgsl.sim.replay import replay_arrays, walk_recorder
 from quadgsl.sim.walk_log import LOG_FIELDS, WalkLog, record_period
 from quadgsl.sim.walk_metrics import WalkResult, walk_metrics
 from quadgsl.terrain.spec import TerrainSpec
@@ -156,6 +157,8 @@ class Walker:
         self._log_power_slip = bool(params.log_power_slip)
         self._ground_top_of: tuple = (None, None)  # (terrain, upper bound of its ground height)
         self.log = WalkLog(log_capacity)
+        #: an optional replay recorder (quadgsl.sim.replay.RunRecorder), ticked once per period
+        self.recorder: Any = None
         self._warn0 = 0
         self.reset_log()
 
@@ -248,6 +251,8 @@ class Walker:
             dt,
         )
         log.n += 1
+        if self.recorder is not None:
+            self.recorder.tick(t)
         if n % self.params.check_every == 0:
             self.check()
 
@@ -387,6 +392,7 @@ def run_walk(
     stop_on_fall: bool = True,
     timestep: float | None = None,
     robot_params: RobotParams | None = None,
+    replay: bool = False,
 ) -> WalkResult:
     """Walk for ``seconds`` of simulated time with the constant trunk-frame ``command (vx, vy, wz)``
     on ``terrain`` (``"flat"``, ``"rough"`` or a TerrainSpec); ``seed`` draws the rough bumps and
@@ -395,7 +401,8 @@ def run_walk(
     ``video``: an .mp4 path. Stops early when the robot falls (``stop_on_fall``). ``timestep``:
     the physics step (s; default ``ArenaParams.timestep``), the control period a whole multiple of
     it. ``robot_params``: the robot (default ``RobotParams()``; e.g. ``leg_collisions=False``).
-    Raises QuadgslError for bad input or a diverged simulation."""
+    ``replay``: also record the run for replay (``quadgsl.sim.replay``; its ``replay_*``
+    arrays join ``logs``). Raises QuadgslError for bad input or a diverged simulation."""
     wall0 = time.perf_counter()
     config = config or ControllerConfig()
     if not isinstance(config, ControllerConfig):
@@ -410,6 +417,10 @@ def run_walk(
     world = build_world(spec, start=pose, params=robot_params or DEFAULT_PARAMS, timestep=timestep)
     n = int(round(seconds / config.dt))
     walker = Walker(world, config, body_control=body_control, params=params, log_capacity=n + 1)
+    if replay:
+        walker.recorder = walk_recorder(
+            walker, pose, n + 1, seed=int(seed), command=list(cmd), body_control=body_control
+        )
     recorder = None
     if video:
         from quadgsl.sim.render import VideoRecorder  # local: mujoco rendering
@@ -447,4 +458,4 @@ def run_walk(
         "video": str(video) if video else None,
         **metrics,
     }
-    return WalkResult(metrics=metrics, logs=walker.log.as_dict())
+    return WalkResult(metrics=metrics, logs={**walker.log.as_dict(), **replay_arrays(walker)})
