@@ -1,4 +1,4 @@
-"""``quadgsl fields …`` (build / info / sample / show / generate) and ``quadgsl import gaden``.
+"""``quadgsl fields …`` (build / info / sample / show / generate / export) and ``quadgsl import``.
 
 A FIELD argument is a ``.npz`` path or a shipped scenario name (``empty15`` is
 ``fields/empty15.npz``).
@@ -14,6 +14,8 @@ from typing import Any
 
 from quadgsl import QuadgslError
 from quadgsl.cli import args as A
+from quadgsl.cli.fields_export import add_export
+from quadgsl.cli.fields_import import add_import, help_of
 from quadgsl.io import print_json
 
 #: FieldParams defaults repeated for --help without importing numpy at registration
@@ -25,15 +27,6 @@ FIELD_HELP = "field .npz path or shipped scenario name"
 #: The names of quadgsl.scenario.family_registry.FAMILIES, repeated for --help without importing
 #: numpy at registration (tests/scenario/test_family_suites.py checks they agree).
 FAMILY_NAMES = ("classic", "wide", "large", "gaden-like")
-
-
-def _help_of(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    def show(args: argparse.Namespace) -> int:
-        parser.print_help()
-        return 2
-
-    parser.set_defaults(func=show)
-    return parser
 
 
 def _add_build(sub: argparse._SubParsersAction) -> None:
@@ -51,6 +44,47 @@ def _add_build(sub: argparse._SubParsersAction) -> None:
         "--uniform-wind",
         action="store_true",
         help="skip the flow solver: uniform inlet-speed wind from inlet to outlet (quick looks)",
+    )
+    c = b.add_argument_group(
+        "bring-your-own CFD",
+        "Build in a CFD wind instead of a solved one: ParaView cell-centre CSVs NAME_0.csv, "
+        "NAME_1.csv, ... (OpenFOAM's or GADEN's exports). A scenario whose [wind] table names a "
+        "csv series uses it without these options.",
+    )
+    c.add_argument(
+        "--wind-csv",
+        metavar="PATTERN",
+        default=None,
+        help="the series: a prefix dir/NAME, a folder holding one series, or one file",
+    )
+    c.add_argument(
+        "--wind-dt",
+        type=A.positive_float,
+        default=None,
+        metavar="S",
+        help="seconds between the CSV files (required with --wind-csv)",
+    )
+    c.add_argument(
+        "--slice-height",
+        type=A.finite_float,
+        default=None,
+        metavar="Z",
+        help="cut the 3-D CFD data at Z m above the floor (default: all points, 2-D)",
+    )
+    c.add_argument(
+        "--csv-origin",
+        type=A.finite_float,
+        nargs=3,
+        default=None,
+        metavar=("X", "Y", "Z"),
+        help="the CSV-frame point of the arena's SW corner on the floor (default 0 0 0)",
+    )
+    c.add_argument(
+        "--wind-openfoam",
+        metavar="CASE_DIR",
+        default=None,
+        help="an OpenFOAM case folder: not read directly; export its cell centres "
+        "with ParaView (Cell Centers, Save Data as CSV) and use --wind-csv",
     )
     d = FIELD_DEFAULTS
     for name, what in (
@@ -167,78 +201,9 @@ def _add_show_generate(sub: argparse._SubParsersAction) -> None:
     g.set_defaults(func=cmd_generate)
 
 
-def _add_import(subparsers: argparse._SubParsersAction) -> None:
-    imp = _help_of(
-        subparsers.add_parser(
-            "import",
-            help="import scenarios made for other simulators (GADEN)",
-            description="Import scenarios made for other gas-dispersion simulators.",
-        )
-    )
-    sub = imp.add_subparsers(dest="import_kind", metavar="KIND")
-    g = sub.add_parser(
-        "gaden",
-        help="a GADEN scenario folder -> scenario TOML + precomputed field",
-        description=(
-            "Convert a GADEN scenario folder (cad_models/*.stl, params/preproc_params.yaml, "
-            "simulations/NAME.yaml, wind_simulations/..._i.csv) into OUT/NAME.toml and the field "
-            "OUT/NAME.npz. The STL meshes are sliced at --slice-height (default: the source "
-            "height); the arena is the free region around GADEN's empty point; the widest outlet "
-            "becomes the outlet. Without wind CSV files the wind is solved, with the inlet on the "
-            "whole wall --inlet (default: the wall opposite the outlet) at --wind-speed."
-        ),
-    )
-    g.add_argument("scenario_dir", metavar="SCENARIO_DIR", help="the GADEN scenario folder")
-    g.add_argument("--simulation", required=True, metavar="NAME", help="simulations/NAME.yaml")
-    g.add_argument("--out", required=True, metavar="DIR", help="folder for NAME.toml and NAME.npz")
-    g.add_argument(
-        "--resolution",
-        type=A.positive_float,
-        default=0.1,
-        metavar="M",
-        help="raster cell (m) of the footprints and of a solved wind (default 0.1)",
-    )
-    g.add_argument(
-        "--slice-height",
-        type=A.finite_float,
-        default=None,
-        metavar="Z",
-        help="height (m, GADEN frame) of the horizontal cut through the meshes (default: source z)",
-    )
-    g.add_argument(
-        "--inlet",
-        choices=("west", "east", "south", "north"),
-        default=None,
-        help="inlet wall when the wind is solved (default: opposite the outlet)",
-    )
-    g.add_argument(
-        "--wind-speed",
-        type=A.positive_float,
-        default=0.5,
-        metavar="M_S",
-        help="inlet speed (m/s) when the wind is solved (default 0.5)",
-    )
-    g.add_argument(
-        "--fluctuation",
-        type=A.non_negative_float,
-        default=0.1,
-        help="relative inlet speed fluctuation when solved (default 0.1)",
-    )
-    g.add_argument(
-        "--wind-dt",
-        type=A.positive_float,
-        default=None,
-        metavar="S",
-        help="seconds between wind CSV files (default: gaden_params.yaml wind_time_step, else 1)",
-    )
-    g.add_argument("--no-fields", action="store_true", help="write the scenario TOML only")
-    g.add_argument("--seed", type=A.seed, default=0, help="seed of the wind and the filaments")
-    g.set_defaults(func=cmd_import_gaden)
-
-
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``fields`` (build, info, sample, show, generate) and ``import`` (gaden)."""
-    p = _help_of(
+    p = help_of(
         subparsers.add_parser(
             "fields",
             help="build, inspect, sample and draw precomputed plume fields",
@@ -250,11 +215,42 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     _add_build(sub)
     _add_info_sample(sub)
     _add_show_generate(sub)
-    _add_import(subparsers)
+    add_export(sub)
+    add_import(subparsers)
+
+
+def _given_wind(
+    args: argparse.Namespace, sc: Any, uniform: Any, build_wind: Any, spec_cls: Any
+) -> tuple[Any, str | None, Any]:
+    """``(wind, wind_model, cfd_check)`` of ``fields build``: uniform, a CSV series (the options'
+    or the scenario's own), else ``(None, None, None)`` for the flow solver."""
+    if args.wind_openfoam is not None:
+        raise QuadgslError(
+            f"--wind-openfoam {args.wind_openfoam}: OpenFOAM cases are not read directly; export "
+            "the cell centres with ParaView (Cell Centers filter, Save Data as CSV, one file per "
+            "time) and pass them with --wind-csv PATTERN --wind-dt S"
+        )
+    if args.wind_csv is None:
+        for flag, v in (("--wind-dt", args.wind_dt), ("--slice-height", args.slice_height),
+                        ("--csv-origin", args.csv_origin)):  # fmt: skip
+            if v is not None:
+                raise QuadgslError(f"{flag} needs --wind-csv PATTERN")
+    elif args.wind_dt is None:
+        raise QuadgslError("--wind-csv needs --wind-dt S (seconds between the files)")
+    if args.uniform_wind:
+        if args.wind_csv is not None:
+            raise QuadgslError("--uniform-wind and --wind-csv exclude each other")
+        return uniform(sc), "given: uniform (inlet speed, inlet to outlet)", None
+    spec = None
+    if args.wind_csv is not None:
+        origin = tuple(args.csv_origin) if args.csv_origin is not None else (0.0, 0.0, 0.0)
+        spec = spec_cls(args.wind_csv, args.wind_dt, args.slice_height, origin)
+    return build_wind(sc, args.wind_cell, spec)
 
 
 def cmd_build(args: argparse.Namespace) -> int:
     # numpy, the flow solver and the filament model: imported when the command runs
+    from quadgsl.plume.cfd_wind import CsvSpec, build_wind
     from quadgsl.plume.field import FieldParams, build_field
     from quadgsl.plume.filaments import inlet_outlet_uniform_wind
     from quadgsl.scenario import load_scenario
@@ -268,11 +264,7 @@ def cmd_build(args: argparse.Namespace) -> int:
     )
     A.check_output(args.out, "--out", "file")
     sc = load_scenario(args.scenario)
-    wind: Any = None
-    model = None
-    if args.uniform_wind:
-        wind = inlet_outlet_uniform_wind(sc)
-        model = "uniform (inlet speed, inlet to outlet)"
+    wind, model, check = _given_wind(args, sc, inlet_outlet_uniform_wind, build_wind, CsvSpec)
     t0 = time.perf_counter()
     try:
         f = build_field(
@@ -294,6 +286,7 @@ def cmd_build(args: argparse.Namespace) -> int:
         "seconds": round(dt, 2),
         "bytes": args.out.stat().st_size,
         "wind_model": f.meta["wind_model"],
+        "wind_check": check.as_dict() if check is not None else None,
     }
     if args.json:
         print_json(summary)
@@ -372,40 +365,4 @@ def cmd_show(args: argparse.Namespace) -> int:
     print(f"wrote {args.out}")
     if args.json:
         print_json({"out": str(args.out)})
-    return 0
-
-
-def cmd_import_gaden(args: argparse.Namespace) -> int:
-    # trimesh, yaml and the flow solver: imported when the command runs
-    from quadgsl.plume.gaden import GadenImportParams, import_gaden
-
-    A.check_output(args.out, "--out", "dir")
-    params = GadenImportParams(
-        resolution=args.resolution,
-        slice_height=args.slice_height,
-        inlet=args.inlet,
-        wind_speed=args.wind_speed,
-        fluctuation=args.fluctuation,
-        wind_dt=args.wind_dt,
-        build_fields=not args.no_fields,
-    )
-    # progress bars go to stderr, so they never mix with the --json line on stdout
-    summary = import_gaden(
-        args.scenario_dir,
-        args.simulation,
-        args.out,
-        params,
-        seed=args.seed,
-        progress=not args.no_progress,
-    )
-    if args.json:
-        print_json(summary)
-    else:
-        print(f"scenario: {summary['scenario']}")
-        print(f"fields:   {summary['fields']}")
-        print(
-            f"arena {summary['size'][0]:g} x {summary['size'][1]:g} m, {summary['obstacles']} "
-            f"boxes, outlet {summary['outlet']['side']}, inlet {summary['inlet']['side']}, "
-            f"wind {summary['wind']}"
-        )
     return 0

@@ -15,28 +15,28 @@ A GADEN scenario folder (MAPIRlab/gaden ``test_env/scenarios/NAME``) holds:
 How the import maps it (every step in the scenario's own frame, shifted so that the SW corner of
 the room is the origin):
 
-1. All meshes are sliced by the horizontal plane at ``slice_height`` (default: the source height,
-   clamped into the walls' vertical extent) and their cross-sections filled (cell centres inside,
-   even-odd rule; meshes that are not watertight contribute the cells of their outline) on a
-   ``resolution`` grid over the walls' bounding box.
+1. All meshes are sliced by the horizontal plane at ``slice_height`` (default: the source height;
+   a given height outside the walls' vertical extent is refused) and their cross-sections filled
+   (cell centres inside, even-odd rule; meshes that are not watertight contribute the cells of
+   their outline) on a ``resolution`` grid (default: GADEN's ``cell_size``) over the walls'
+   bounding box.
 2. Free space is the 4-connected region of non-blocked cells (outlets count as blocked, as in
    GADEN's occupancy grid) containing the empty point (else the source). The arena is that region's
    bounding box; every non-free cell inside it becomes an obstacle, stored in the TOML as
    axis-aligned boxes (a run-length decomposition of the mask, heights from the meshes' tops).
-3. Each outlet mesh's footprint is projected on the arena wall it is nearest to (its cells inside
-   the arena stay open). quadgsl has one outlet and one inlet; GADEN lists every door as an
-   outlet, since its CFD case decides where air enters. So, in this order: ``inlet`` (a side)
-   given → that whole wall is the inlet and the widest opening the outlet; wind CSV present and
-   two or more openings → the opening with the most outflow in the CFD wind is the outlet, the one
-   with the most inflow the inlet; two or more openings without CSV (or with a still CSV wind) →
-   the widest is the outlet,
-   the second widest the inlet; one opening → the inlet is the whole opposite wall. Further
-   openings are reported as ignored.
+3. Every outlet mesh (door, window) is scanned over its own height and projected on the arena
+   wall it is nearest to; the inlet and the outlet are chosen among them
+   (:mod:`quadgsl.plume.gaden_openings`: the user's ``--inlet``/``--outlet``, else the CFD
+   wind's flow through each opening, else width). Every opening is reported with its heights,
+   its measured flow and its role.
 4. Wind: the CSV series of the simulation (``wind_sim_path``) or of ``preproc_params.yaml``
-   (``wind_files``) regridded at the slice height; frames are ``wind_dt`` apart (``wind_time_step``
-   from gaden_params.yaml, else 1 s) and looped to cover ``sim_time`` as GADEN loops them. Without
-   any CSV file the flow is solved with :mod:`quadgsl.plume.wind` between that inlet (at
-   ``wind_speed``) and outlet.
+   (``wind_files``) regridded at the slice height (:mod:`quadgsl.plume.cfd_wind`); frames are
+   ``wind_dt`` apart (``wind_time_step`` from gaden_params.yaml, else 1 s) and looped to cover
+   ``sim_time`` as GADEN loops them. The TOML's ``[wind]`` table names that series (``csv``,
+   ``csv_dt``, ``csv_height``, ``csv_origin``), so ``quadgsl fields build`` of the TOML rebuilds the
+   same flow; an all-zero series is warned about and recorded as ``source = "csv-zero"``. Without
+   any CSV file the flow is solved between that inlet (at ``wind_speed``) and outlet, as a
+   rebuild of the TOML solves it.
 """
 
 from __future__ import annotations
@@ -48,15 +48,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from quadgsl import QuadgslError
+from quadgsl.plume.cfd_wind import CfdCheck, cfd_wind_label, read_scenario_csv
 from quadgsl.plume.field import build_field
 from quadgsl.plume.fieldbuild import DEFAULT_FIELD_PARAMS, check_build_budget
 from quadgsl.plume.gaden_config import (
     GAS_IDS,
     GadenSimulation,
     as_number,
+    cell_size,
     find_key,
     load_yaml,
     read_simulation,
@@ -68,13 +68,13 @@ from quadgsl.plume.gaden_geometry import (
     free_arena,
     model_files,
     obstacle_boxes,
-    outlet_openings,
     rectangles,
     slice_room,
 )
-from quadgsl.plume.openfoam import read_openfoam_series, series_files
-from quadgsl.plume.wind import SIDES, WindParams, WindSeries, solve_for_scenario
-from quadgsl.scenario import Box, FilamentParams, Opening, Scenario, Source, Wind, save_scenario
+from quadgsl.plume.gaden_openings import Roles, assign_roles, csv_inflow, scan_openings
+from quadgsl.plume.openfoam import series_files
+from quadgsl.plume.windseries import WindSeries
+from quadgsl.scenario import Box, FilamentParams, Scenario, Source, Wind, save_scenario
 from quadgsl.scenario.limits import NAME_MAX
 
 __all__ = [
@@ -88,26 +88,22 @@ __all__ = [
     "rectangles",
 ]
 
-OPPOSITE = {"west": "east", "east": "west", "south": "north", "north": "south"}
-
 
 @dataclass(frozen=True)
 class GadenImportParams:
-    """Choices of the GADEN import (the CLI options of ``quadgsl import gaden``)."""
+    """Choices of the GADEN import (the CLI options of ``quadgsl import gaden``).
 
-    resolution: float = 0.1  # m: GADEN's usual cell size; footprints and a solved wind use it
-    slice_height: float | None = None  # m: cut plane; None = source height (sensor-level footprint)
-    inlet: str | None = (
-        None  # wall of the inlet when the wind is solved; None = opposite the outlet
-    )
-    wind_speed: float = (
-        0.5  # m/s: inlet speed when solved (GADEN's YAML has none; its demos ~0.5–1)
-    )
+    ``inlet`` / ``outlet``: an opening's name (its STL file stem) or a wall side (the whole wall
+    for the inlet; the widest opening on it for the outlet); None = from the CFD wind, else by
+    width (:mod:`quadgsl.plume.gaden_openings`)."""
+
+    resolution: float | None = None  # m: None = GADEN's cell_size (preproc_params), else 0.1 m
+    slice_height: float | None = None  # m, GADEN's frame: cut plane; None = the source height
+    inlet: str | None = None  # from the CFD wind, else by width, unless told
+    outlet: str | None = None  # from the CFD wind, else by width, unless told
+    wind_speed: float = 0.5  # m/s: inlet speed when solved (GADEN's YAML has none; demos ~0.5–1)
     fluctuation: float = 0.1  # relative inlet gustiness when solved (quadgsl's default)
-    wind_dt: float | None = (
-        None  # s between CSV files; None = wind_time_step of gaden_params, else 1
-    )
-    output_dt: float = 0.5  # s: output step of a solved wind (GADEN's results_time_step)
+    wind_dt: float | None = None  # s between CSV files; None = wind_time_step, else 1 s
     build_fields: bool = True  # run the plume field builder after writing the scenario
 
 
@@ -141,131 +137,32 @@ def _wind_files(scenario_dir: Path, sim: GadenSimulation, preproc: dict[str, Any
     return []
 
 
-def _inflow(ws: WindSeries, op: Opening) -> float:
-    """Mean inward normal wind (m/s) over time in the cells along opening ``op`` of the arena."""
-    ny, nx = ws.shape
-    n_along = ny if op.side in ("west", "east") else nx
-    a0 = int(np.clip(math.floor(op.start / ws.cell + 1e-6), 0, n_along - 1))
-    a1 = int(np.clip(math.ceil(op.end / ws.cell - 1e-6), a0 + 1, n_along))
-    if op.side == "west":
-        return float(ws.u[:, a0:a1, 0].mean())
-    if op.side == "east":
-        return float(-ws.u[:, a0:a1, nx - 1].mean())
-    if op.side == "south":
-        return float(ws.v[:, 0, a0:a1].mean())
-    return float(-ws.v[:, ny - 1, a0:a1].mean())
-
-
-def _loop_to(ws: WindSeries, duration: float) -> WindSeries:
-    """Repeat the frames cyclically (GADEN loops its wind) so that the series covers
-    ``[0, duration]``; a single frame becomes a steady wind."""
-    T = len(ws.times)
-    if ws.times[-1] >= duration:
-        return ws
-    if T == 1:
-        return WindSeries(
-            np.array([0.0, duration]),
-            np.repeat(ws.u, 2, 0),
-            np.repeat(ws.v, 2, 0),
-            ws.cell,
-            ws.origin,
-            ws.mask,
-        )
-    dt = float(ws.times[1] - ws.times[0])
-    n = int(math.ceil(duration / dt)) + 1
-    idx = np.arange(n) % T
-    return WindSeries(dt * np.arange(n), ws.u[idx], ws.v[idx], ws.cell, ws.origin, ws.mask)
-
-
-def _csv_wind(
-    files: list[Path],
-    sdir: Path,
-    params: GadenImportParams,
-    room: RoomSlice,
-    arena: Arena,
-    duration: float,
-) -> WindSeries:
-    """The CSV series regridded on the arena at the slice height, zero in solid cells, looped to
-    ``duration``; frames ``params.wind_dt`` apart (else wind_time_step of gaden_params.yaml, else
-    1 s)."""
-    wdt = params.wind_dt
-    if wdt is None:
-        gp = sdir / "params" / "gaden_params.yaml"
-        v = find_key(load_yaml(gp), "wind_time_step") if gp.is_file() else None
-        wdt = as_number(gp, "wind_time_step", v) if v is not None else 1.0
-    ws = read_openfoam_series(
-        files, cell=room.cell, dt=wdt, height=room.z, origin=arena.origin, size=arena.size
-    )
-    mask = ws.mask | arena.solid
-    ws = WindSeries(
-        ws.times, np.where(mask, 0, ws.u), np.where(mask, 0, ws.v), room.cell, (0.0, 0.0), mask
-    )
-    return _loop_to(ws, duration)
-
-
 # --------------------------------------------------------------------------------------------------
 # the import
-
-
-@dataclass(frozen=True)
-class _Openings:
-    """The chosen outlet and inlet and how they were chosen."""
-
-    outlet: Opening
-    outlet_path: Path
-    inlet: Opening
-    inlet_from: str
-    ignored: list[str]  # outlet STLs that are neither
-
-
-def _whole_wall(side: str, size: tuple[float, float]) -> Opening:
-    return Opening(side, 0.0, size[1] if side in ("west", "east") else size[0])
-
-
-def _choose_openings(
-    candidates: list[tuple[float, Path, Opening]],
-    ws: WindSeries | None,
-    inlet_side: str | None,
-    size: tuple[float, float],
-) -> _Openings:
-    """Outlet and inlet among the outlet openings (the rules in the module docstring, step 3)."""
-    candidates = sorted(candidates, key=lambda c: -c[0])
-    flows = [_inflow(ws, c[2]) for c in candidates] if ws is not None else []
-    if ws is not None and len(candidates) >= 2 and flows and max(abs(f) for f in flows) > 1e-6:
-        # the CFD wind tells which opening lets air in: the most outflow is the outlet
-        srt = sorted(candidates, key=lambda c: _inflow(ws, c[2]))
-        candidates = [srt[0], srt[-1]] + srt[1:-1]
-        inlet_from = "csv inflow"
-    else:
-        inlet_from = "second outlet opening" if len(candidates) >= 2 else "wall opposite the outlet"
-    _, outlet_path, outlet = candidates[0]
-    if inlet_side is not None:
-        if inlet_side == outlet.side:
-            raise QuadgslError(
-                f"--inlet {inlet_side}: the outlet is on that wall; choose another side"
-            )
-        inlet = _whole_wall(inlet_side, size)
-        inlet_from = "--inlet"
-        ignored = [str(c[1]) for c in candidates[1:]]
-    elif len(candidates) >= 2:
-        # GADEN lists every door as an outlet; air enters the CFD case through one of them
-        inlet = candidates[1][2]
-        ignored = [str(c[1]) for c in candidates[2:]]
-    else:
-        inlet = _whole_wall(OPPOSITE[outlet.side], size)
-        ignored = []
-    return _Openings(outlet, outlet_path, inlet, inlet_from, ignored)
 
 
 def _check_arguments(scenario_dir: str | Path, params: GadenImportParams) -> Path:
     sdir = Path(scenario_dir)
     if not sdir.is_dir():
         raise QuadgslError(f"{sdir}: GADEN scenario folder not found")
-    if not params.resolution > 0:
-        raise QuadgslError(f"--resolution must be positive, got {params.resolution}")
-    if params.inlet is not None and params.inlet not in SIDES:
-        raise QuadgslError(f"--inlet must be one of {'|'.join(SIDES)}, got {params.inlet!r}")
+    for name, v in (("--resolution", params.resolution), ("--wind-dt", params.wind_dt)):
+        if v is not None and not (v > 0 and math.isfinite(v)):
+            raise QuadgslError(f"{name} must be a positive finite number, got {v}")
+    if params.slice_height is not None and not math.isfinite(params.slice_height):
+        raise QuadgslError(f"--slice-height must be a finite number, got {params.slice_height}")
     return sdir
+
+
+def _wind_dt(sdir: Path, params: GadenImportParams) -> float:
+    """Seconds between CSV files: ``params.wind_dt``, else wind_time_step, else 1 s."""
+    if params.wind_dt is not None:
+        return float(params.wind_dt)
+    gp = sdir / "params" / "gaden_params.yaml"
+    v = find_key(load_yaml(gp), "wind_time_step") if gp.is_file() else None
+    dt = as_number(gp, "wind_time_step", v) if v is not None else 1.0
+    if not dt > 0:
+        raise QuadgslError(f"{gp}: wind_time_step: must be positive, got {v!r}")
+    return dt
 
 
 def _free_point(
@@ -289,7 +186,8 @@ def _scenario(
     room: RoomSlice,
     arena: Arena,
     boxes: list[Box],
-    openings: _Openings,
+    roles: Roles,
+    wind: Wind,
     seed: int,
 ) -> Scenario:
     """The quadgsl scenario of the import, in the arena's frame."""
@@ -299,8 +197,8 @@ def _scenario(
     return Scenario(
         name=name,
         size=(round(lx, 6), round(ly, 6)),
-        inlet=openings.inlet,
-        outlet=openings.outlet,
+        inlet=roles.inlet,
+        outlet=roles.outlet,
         source=Source(
             round(source[0], 6),
             round(source[1], 6),
@@ -310,7 +208,7 @@ def _scenario(
         ),
         height=round(arena.height, 6),
         obstacles=tuple(boxes),
-        wind=Wind(params.wind_speed, params.fluctuation),
+        wind=wind,
         filaments=FilamentParams(
             ppm_center=sim.ppm_filament_center,
             sigma0=sim.filament_initial_std,
@@ -325,15 +223,35 @@ def _scenario(
     )
 
 
+def _wind_table(
+    files: list[Path], wdt: float, room: RoomSlice, arena: Arena, params: GadenImportParams
+) -> Wind:
+    """The TOML's ``[wind]``: the CSV series (so a rebuild reads it again), else the solver's."""
+    if not files:
+        return Wind(params.wind_speed, params.fluctuation)
+    prefix = files[0].parent / files[0].name.rsplit("_", 1)[0]
+    return Wind(
+        params.wind_speed,
+        params.fluctuation,
+        source="csv",
+        csv=str(prefix.resolve()),
+        csv_dt=wdt,
+        csv_height=round(room.z - room.floor, 6),
+        csv_origin=(arena.origin[0], arena.origin[1], room.floor),
+    )
+
+
 def _summary(
     toml_path: Path,
     scenario: Scenario,
     room: RoomSlice,
     arena: Arena,
-    openings: _Openings,
+    roles: Roles,
     files: list[Path],
+    check: CfdCheck | None,
     sim: GadenSimulation,
 ) -> dict[str, Any]:
+    modelled = ("inlet", "outlet")
     return {
         "scenario": str(toml_path),
         "fields": None,
@@ -341,14 +259,20 @@ def _summary(
         "size": [scenario.size[0], scenario.size[1]],
         "origin_in_gaden": [arena.origin[0], arena.origin[1], room.floor],
         "slice_height": room.z,
+        "cell": room.cell,
         "obstacles": len(scenario.obstacles),
-        "outlet": dataclasses.asdict(openings.outlet) | {"stl": str(openings.outlet_path)},
-        "inlet": dataclasses.asdict(openings.inlet) | {"chosen_by": openings.inlet_from},
-        "wind": "csv" if files else "solved",
+        "outlet": dataclasses.asdict(roles.outlet)
+        | {"stl": str(roles.outlet_stl) if roles.outlet_stl else None},
+        "inlet": dataclasses.asdict(roles.inlet) | {"chosen_by": roles.chosen_by},
+        "openings": [go.as_dict() for go in roles.openings],
+        "wind": scenario.wind.kind,
         "wind_files": len(files),
-        "ignored_outlets": openings.ignored,
+        "wind_check": check.as_dict() if check is not None else None,
+        "ignored_outlets": [go.name for go in roles.openings if go.role not in modelled],
+        "gas": sim.gas,
         "defaulted": list(sim.defaulted),
         "ignored": ["temperature"] if sim.temperature is not None else [],
+        "warnings": list(check.warnings) if check is not None else [],
     }
 
 
@@ -356,35 +280,22 @@ def _write_field(
     scenario: Scenario,
     path: Path,
     ws: WindSeries | None,
-    files: list[Path],
-    params: GadenImportParams,
+    label: str | None,
+    cell: float,
     seed: int,
     progress: bool,
 ) -> None:
-    """Build the plume field of ``scenario`` into ``path``: in the CSV wind ``ws``, else in a wind
-    solved between its inlet and outlet."""
-    fp = dataclasses.replace(DEFAULT_FIELD_PARAMS, wind_cell=float(params.resolution))
+    """Build the plume field of ``scenario`` into ``path``: in the CSV wind ``ws``, else in the
+    wind the field builder solves between its inlet and outlet (as a rebuild of the TOML does)."""
+    fp = dataclasses.replace(DEFAULT_FIELD_PARAMS, wind_cell=float(cell))
     check_build_budget(scenario, fp, solve_wind=ws is None)
-    if ws is None:
-        ws = solve_for_scenario(
-            scenario,
-            resolution=float(params.resolution),
-            output_dt=params.output_dt,
-            seed=seed,
-            progress=progress,
-            params=WindParams(),
-        )
     wind: Any = (
         ws  # a WindSeries (read-only members; build_field's WindLike declares them settable)
     )
     build_field(
-        scenario,
-        out_path=path,
-        seed=seed,
-        wind=wind,
-        progress=progress,
-        wind_model=f"GADEN CSV ({len(files)} files)" if files else None,
-    )
+        scenario, out_path=path, seed=seed, wind=wind, params=fp, progress=progress,
+        wind_model=label,
+    )  # fmt: skip
 
 
 def import_gaden(
@@ -397,34 +308,50 @@ def import_gaden(
 ) -> dict[str, Any]:
     """Convert a GADEN scenario folder and one of its simulations into ``out_dir/NAME.toml`` and
     (with ``params.build_fields``) the field ``out_dir/NAME.npz``. Returns a summary dict
-    ``{"scenario", "fields", "name", "size", "obstacles", "outlet", "inlet", "wind", ...}``."""
+    ``{"scenario", "fields", "name", "size", "obstacles", "outlet", "inlet", "openings", "wind",
+    "wind_check", "warnings", ...}``."""
     sdir = _check_arguments(scenario_dir, params)
     sim = read_simulation(sdir, simulation)
     preproc_path = sdir / "params" / "preproc_params.yaml"
     preproc = load_yaml(preproc_path) if preproc_path.is_file() else {}
+    gaden_cell = cell_size(preproc, preproc_path)
+    cell = params.resolution or gaden_cell or 0.1
     model_paths, outlet_paths = model_files(sdir, preproc, preproc_path)
     z_wanted = params.slice_height if params.slice_height is not None else sim.source[2]
-    room = slice_room(model_paths, outlet_paths, z_wanted, float(params.resolution))
+    room = slice_room(
+        model_paths, outlet_paths, z_wanted, float(cell), strict=params.slice_height is not None
+    )
     arena = free_arena(room, *_free_point(preproc, preproc_path, sim, sdir))
     boxes = obstacle_boxes(arena)
-    candidates = outlet_openings(room, arena)
-    if not candidates:
+    openings = scan_openings(outlet_paths, room, arena)
+    if not openings:
         raise QuadgslError(
-            f"{', '.join(str(p) for p in outlet_paths)}: no outlet crosses the slice at "
-            f"z = {room.z:g} m next to the free space (try --slice-height)"
+            f"{', '.join(str(p) for p in outlet_paths)}: no outlet reaches the walls of the free "
+            f"space found at z = {room.z:g} m"
         )
     files = _wind_files(sdir, sim, preproc)
-    ws = _csv_wind(files, sdir, params, room, arena, sim.sim_time) if files else None
-    openings = _choose_openings(candidates, ws, params.inlet, arena.size)
+    flows = csv_inflow(files, openings, arena, room.floor)
+    openings = [dataclasses.replace(go, inflow=f) for go, f in zip(openings, flows)]
+    roles = assign_roles(openings, params.inlet, params.outlet, arena.size)
     name = re.sub(r"[^A-Za-z0-9_.-]+", "_", f"{sdir.name}_{simulation}").lstrip(".")[:NAME_MAX]
-    scenario = _scenario(
-        name, f"{sdir.name}/{simulation}", sim, params, room, arena, boxes, openings, seed
-    )
+    wind = _wind_table(files, _wind_dt(sdir, params) if files else 1.0, room, arena, params)
+    label = f"{sdir.name}/{simulation}"
+    scenario = _scenario(name, label, sim, params, room, arena, boxes, roles, wind, seed)
+    ws, check, model = None, None, None
+    if files:
+        assert wind.csv_dt is not None and wind.csv_origin is not None
+        ws, check = read_scenario_csv(
+            files, scenario, float(cell), wind.csv_dt, wind.csv_height, wind.csv_origin
+        )
+        scenario = dataclasses.replace(
+            scenario, wind=dataclasses.replace(wind, source=check.source)
+        )
+        model = cfd_wind_label(str(wind.csv), len(files), wind.csv_height, check)
     out = Path(out_dir)
     toml_path = save_scenario(scenario, out / f"{name}.toml")
-    summary = _summary(toml_path, scenario, room, arena, openings, files, sim)
+    summary = _summary(toml_path, scenario, room, arena, roles, files, check, sim)
     if params.build_fields:
         field_path = out / f"{name}.npz"
-        _write_field(scenario, field_path, ws, files, params, seed, progress)
+        _write_field(scenario, field_path, ws, model, float(cell), seed, progress)
         summary["fields"] = str(field_path)
     return summary

@@ -15,9 +15,13 @@ from typing import Any
 import yaml
 
 from quadgsl import QuadgslError
+from quadgsl.scenario.gases import GAS_TABLE, gas, gas_by_gaden_id
 
-#: GADEN gas ids (gas_type) that quadgsl models.
-GAS_IDS = {0: "ethanol", 1: "methane", 2: "hydrogen", 6: "acetone"}
+#: GADEN gas ids (gas_type) and the quadgsl gas of each (every GADEN gas type).
+GAS_IDS: dict[int, str] = {g.gaden_id: g.name for g in GAS_TABLE.values()}
+
+#: Coarsest GADEN ``cell_size`` accepted (m): GADEN's environments use 0.05–0.2 m cells.
+MAX_CELL_SIZE = 2.0
 
 #: GADEN's defaults (its example configurations) of the simulation values, in GADEN's units.
 SIM_DEFAULTS: dict[str, Any] = {
@@ -88,13 +92,27 @@ def find_key(data: Any, key: str) -> Any:
 
 
 def as_number(path: Path, key: str, v: Any) -> float:
-    """``v`` as a float (numbers or numeric strings); anything else names ``path`` and ``key``."""
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-        try:
-            return float(str(v))
-        except (TypeError, ValueError):
-            raise QuadgslError(f"{path}: {key}: expected a number, got {v!r}") from None
-    return float(v)
+    """``v`` as a finite float (numbers or numeric strings); anything else names ``path`` and
+    ``key``."""
+    try:
+        x = float(v) if not isinstance(v, bool) else math.nan
+    except (TypeError, ValueError):
+        x = math.nan
+    if not math.isfinite(x):
+        raise QuadgslError(f"{path}: {key}: expected a finite number, got {v!r}")
+    return x
+
+
+def cell_size(preproc: dict[str, Any], path: Path) -> float | None:
+    """GADEN's ``cell_size`` (m) of preproc_params.yaml: None when absent; a value that is not a
+    positive finite number of at most :data:`MAX_CELL_SIZE` m raises naming the file."""
+    v = find_key(preproc, "cell_size")
+    if v is None:
+        return None
+    c = as_number(path, "cell_size", v)
+    if not 0 < c <= MAX_CELL_SIZE:
+        raise QuadgslError(f"{path}: cell_size: must be in (0, {MAX_CELL_SIZE:g}] m, got {v!r}")
+    return c
 
 
 def _source_position(
@@ -139,22 +157,20 @@ def _sim_values(
 
 
 def _gas_name(path: Path, gas_v: Any) -> str:
-    """The quadgsl gas of GADEN's ``gas_type`` (an id of :data:`GAS_IDS` or a gas name)."""
-    if isinstance(gas_v, str) and not gas_v.strip().lstrip("-").isdigit():
-        gas = gas_v.strip().lower()
-        if gas not in GAS_IDS.values():
-            raise QuadgslError(
-                f"{path}: gas_type: {gas_v!r} is not one of {', '.join(GAS_IDS.values())}"
-            )
-        return gas
-    gid = int(gas_v)
-    if gid not in GAS_IDS:
+    """The quadgsl gas of GADEN's ``gas_type``: an id (0..13) or a gas name (GADEN's spelling or
+    quadgsl's, :func:`quadgsl.scenario.gases.gas`)."""
+    try:
+        if isinstance(gas_v, str) and not gas_v.strip().lstrip("-").isdigit():
+            return gas(gas_v).name
+        if isinstance(gas_v, bool) or float(gas_v) != int(float(gas_v)):
+            raise QuadgslError(f"gas_type {gas_v!r} is not an integer id")
+        return gas_by_gaden_id(int(float(gas_v))).name
+    except QuadgslError as exc:
+        raise QuadgslError(f"{path}: gas_type: {exc}") from None
+    except (TypeError, ValueError):
         raise QuadgslError(
-            f"{path}: gas_type: GADEN gas {gid} is not modelled (supported: "
-            + ", ".join(f"{i} {n}" for i, n in GAS_IDS.items())
-            + ")"
-        )
-    return GAS_IDS[gid]
+            f"{path}: gas_type: expected a GADEN gas id or name, got {gas_v!r}"
+        ) from None
 
 
 def read_simulation(scenario_dir: Path, name: str) -> GadenSimulation:

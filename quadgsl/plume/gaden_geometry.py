@@ -21,7 +21,7 @@ from scipy import ndimage
 from quadgsl import QuadgslError
 from quadgsl.budget import check_budget, estimate_array_bytes
 from quadgsl.plume.gaden_config import find_key
-from quadgsl.scenario import Box, Opening
+from quadgsl.scenario import Box
 from quadgsl.terrain.mesh import load_stl
 
 #: Coarse cost of slicing: seconds per grid cell and mesh; working arrays per cell and mesh.
@@ -192,9 +192,14 @@ class RoomSlice:
 
 
 def slice_room(
-    model_paths: list[Path], outlet_paths: list[Path], z_wanted: float, cell: float
+    model_paths: list[Path],
+    outlet_paths: list[Path],
+    z_wanted: float,
+    cell: float,
+    strict: bool = False,
 ) -> RoomSlice:
-    """Cut the models and outlets at ``z_wanted`` (clamped into the walls' vertical extent).
+    """Cut the models and outlets at ``z_wanted`` (GADEN's frame, m): clamped into the walls'
+    vertical extent, or with ``strict`` (a height the user gave) refused outside it.
 
     The walls are the models whose file name says "wall" (else every model)."""
     models = [(p, read_mesh(p)) for p in model_paths]
@@ -203,6 +208,11 @@ def slice_room(
     lo = np.min([m.bounds[0] for m in walls], axis=0)
     hi = np.max([m.bounds[1] for m in walls], axis=0)
     floor, ceiling = float(lo[2]), float(hi[2])
+    if strict and not floor < z_wanted < ceiling:
+        raise QuadgslError(
+            f"--slice-height {z_wanted:g} m is outside the walls' vertical extent "
+            f"{floor:g}..{ceiling:g} m (GADEN's frame)"
+        )
     z = float(np.clip(z_wanted, floor + 1e-3, ceiling - 1e-3)) if ceiling > floor else floor
     origin = (float(lo[0]), float(lo[1]))
     where = str(model_paths[0].parent) if model_paths else "GADEN models"
@@ -296,30 +306,3 @@ def obstacle_boxes(arena: Arena) -> list[Box]:
                 )
             )
     return boxes
-
-
-def outlet_openings(room: RoomSlice, arena: Arena) -> list[tuple[float, Path, Opening]]:
-    """``(width m, STL path, opening)`` of each outlet footprint projected on the arena wall it is
-    nearest to (outlets that miss the arena are left out)."""
-    cell = room.cell
-    ny, nx = arena.shape
-    candidates = []
-    for p, fp in room.outlets:
-        ys, xs = np.nonzero(fp)
-        if len(xs) == 0:
-            continue
-        # arena coordinates of the footprint (cells)
-        ax0, ax1 = xs.min() - arena.ix0, xs.max() - arena.ix0 + 1
-        ay0, ay1 = ys.min() - arena.iy0, ys.max() - arena.iy0 + 1
-        cxm, cym = 0.5 * (ax0 + ax1), 0.5 * (ay0 + ay1)
-        dist = {"west": abs(cxm), "east": abs(cxm - nx), "south": abs(cym), "north": abs(cym - ny)}
-        side = min(dist, key=lambda s: dist[s])
-        a0, a1 = (ay0, ay1) if side in ("west", "east") else (ax0, ax1)
-        n_along = ny if side in ("west", "east") else nx
-        a0, a1 = max(0, a0), min(n_along, a1)
-        if a1 <= a0:
-            continue
-        candidates.append(
-            ((a1 - a0) * cell, p, Opening(side, round(a0 * cell, 6), round(a1 * cell, 6)))
-        )
-    return candidates

@@ -36,6 +36,10 @@ Barycentric = tuple[npt.NDArray[np.bool_], IndexArray, FloatArray]
 REQUIRED = ("U:0", "U:1", "Points:0", "Points:1")
 OPTIONAL = ("U:2", "Points:2")
 
+#: Fastest CFD velocity accepted (m/s): indoor and wind-tunnel cases stay far below it, so a
+#: larger value is a corrupt or unit-confused export.
+MAX_CSV_SPEED = 100.0
+
 _SUFFIX = re.compile(r"^(?P<stem>.*)_(?P<i>\d+)\.csv$", re.IGNORECASE)
 
 
@@ -88,9 +92,25 @@ def read_csv_frame(path: str | Path) -> CsvFrame:
         return data[:, pos[k]] if k >= 0 else np.zeros(len(data))
 
     ux, uy, px, py, uz, pz = (col(c) for c in cols)
-    if not (np.isfinite(data).all()):
-        raise QuadgslError(f"{path}: wind CSV contains non-finite values")
+    _check_values(path, data, [names[c] for c in use])
     return CsvFrame(path, np.stack([px, py, pz], 1), np.stack([ux, uy, uz], 1))
+
+
+def _check_values(path: Path, data: FloatArray, names: list[str]) -> None:
+    """Refuse non-finite numbers and velocities above :data:`MAX_CSV_SPEED`, naming the file, the
+    data row (1 = the first after the header) and the column."""
+    bad = ~np.isfinite(data)
+    vel = np.array([_canonical(n).startswith("U:") for n in names])
+    fast = np.zeros_like(bad)
+    fast[:, vel] = np.abs(np.where(bad[:, vel], 0.0, data[:, vel])) > MAX_CSV_SPEED
+    for what, m in (("non-finite value", bad), ("velocity above the limit", fast)):
+        if m.any():
+            r, c = (int(i) for i in np.argwhere(m)[0])
+            limit = f" of {MAX_CSV_SPEED:g} m/s" if what.startswith("velocity") else ""
+            raise QuadgslError(
+                f"{path}: row {r + 1}, column {names[c]}: {what}{limit}: {data[r, c]!r} "
+                f"({int(m.sum())} such values)"
+            )
 
 
 def series_files(source: str | Path | Sequence[str | Path]) -> list[Path]:
@@ -294,6 +314,7 @@ def write_openfoam_csv(
 
 
 __all__ = [
+    "MAX_CSV_SPEED",
     "CsvFrame",
     "read_csv_frame",
     "read_openfoam_series",

@@ -18,6 +18,7 @@ from typing import Any
 from quadgsl import SCENARIOS, QuadgslError
 from quadgsl.io import atomic_write
 from quadgsl.scenario import limits as lim
+from quadgsl.scenario.loading_wind import parse_wind
 from quadgsl.scenario.model import (
     GASES,
     SIDES,
@@ -29,7 +30,6 @@ from quadgsl.scenario.model import (
     Scenario,
     Source,
     TerrainParams,
-    Wind,
 )
 
 _TOP_KEYS = {
@@ -192,25 +192,6 @@ def _openings(
     if inlet.side == outlet.side and inlet.start < outlet.end and outlet.start < inlet.end:
         raise ck.fail("outlet", f"overlaps the inlet on the {inlet.side} wall (inlet = outlet)")
     return inlet, outlet
-
-
-def _wind(ck: _Checker, data: Mapping[str, Any]) -> Wind:
-    w = ck.table(data, "wind")
-    ck.known(w, "wind", _fields(Wind))
-    wd = Wind()
-    return Wind(
-        speed=ck.number(
-            w, "speed", "wind.speed", wd.speed, positive=True, maximum=lim.MAX_WIND_SPEED
-        ),
-        fluctuation=ck.number(
-            w,
-            "fluctuation",
-            "wind.fluctuation",
-            wd.fluctuation,
-            nonneg=True,
-            maximum=lim.MAX_FLUCTUATION,
-        ),
-    )
 
 
 def _obstacles(ck: _Checker, data: Mapping[str, Any], size: tuple[float, float]) -> list[Box]:
@@ -405,7 +386,7 @@ def scenario_from_dict(
     )
     seed = ck.integer(data, "seed", "seed", default=0)
     inlet, outlet = _openings(ck, data, size)
-    wind = _wind(ck, data)
+    wind = parse_wind(ck, data, base_dir)
     obstacles = _obstacles(ck, data, size)
     meshes = _meshes(ck, data, base_dir)
     source = _source(ck, data, size, height, obstacles)

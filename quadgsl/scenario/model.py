@@ -95,12 +95,37 @@ class Opening:
         return {"west": (0.0, m), "east": (lx, m), "south": (m, 0.0), "north": (m, ly)}[self.side]
 
 
+#: Where a scenario's wind comes from: the flow solver, a CFD CSV series, or a CSV series that is
+#: all zeros (still air).
+WIND_SOURCES = ("solved", "csv", "csv-zero")
+
+
 @dataclass(frozen=True)
 class Wind:
-    """Inlet airflow: mean speed (m/s) and relative fluctuation (std / mean of the inlet speed)."""
+    """Inlet airflow: mean speed (m/s) and relative fluctuation (std / mean of the inlet speed).
+
+    With ``csv`` set the wind is not solved but read from a series of ParaView cell-centre CSV
+    files ``csv_i.csv`` (``csv`` is their path prefix, absolute or relative to the scenario
+    file), ``csv_dt`` s apart (> 0), cut at ``csv_height`` m above the floor (None: all points,
+    2-D data); ``csv_origin`` is the CSV-frame point of the arena's SW corner on the floor;
+    ``speed`` and ``fluctuation`` then go unused. ``source`` records which (:data:`WIND_SOURCES`;
+    None: "csv" when ``csv`` is set, else "solved").
+    """
 
     speed: float = 0.5  # a gentle indoor draught; GADEN's examples run 0.3–1 m/s
     fluctuation: float = 0.1  # 10 % inlet gustiness makes the plume meander without tearing it
+    source: str | None = None  # derived from csv unless recorded (an import records "csv-zero")
+    csv: str | None = None  # no CFD wind unless told
+    csv_dt: float | None = None  # s between CSV files; required with csv
+    csv_height: float | None = None  # m above the floor: the sensor-level cut; None for 2-D CSVs
+    csv_origin: tuple[float, float, float] | None = None  # m: (0, 0, 0) unless told
+
+    @property
+    def kind(self) -> str:
+        """``source`` when recorded, else "csv" with a CSV series and "solved" without."""
+        if self.source is not None:
+            return self.source
+        return "csv" if self.csv is not None else "solved"
 
 
 @dataclass(frozen=True)
@@ -196,6 +221,8 @@ class Scenario:
 
 #: Fields that do not enter :meth:`Scenario.content_hash`.
 _UNHASHED = ("description", "path")
+#: Wind fields that enter the hash only when set (a solved-wind scenario hashes as without them).
+_HASHED_WHEN_SET = ("source", "csv", "csv_dt", "csv_height", "csv_origin")
 
 
 def _file_digest(path: str) -> str:
@@ -217,7 +244,12 @@ def _canonical(obj: Any) -> Any:
             if f.type == "int"
             else _canonical(getattr(obj, f.name))
             for f in fields(obj)
-            if f.name not in _UNHASHED or not isinstance(obj, Scenario)
+            if (f.name not in _UNHASHED or not isinstance(obj, Scenario))
+            and not (
+                isinstance(obj, Wind)
+                and f.name in _HASHED_WHEN_SET
+                and getattr(obj, f.name) is None
+            )
         }
     if isinstance(obj, Mapping):
         return {str(k): _canonical(v) for k, v in obj.items()}
