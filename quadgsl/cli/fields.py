@@ -15,7 +15,7 @@ from typing import Any
 from quadgsl import QuadgslError
 from quadgsl.cli import args as A
 from quadgsl.cli.fields_export import add_export
-from quadgsl.cli.fields_import import add_import, help_of
+from quadgsl.cli.fields_import import add_import, help_of, warnings_to_stderr
 from quadgsl.io import print_json
 
 #: FieldParams defaults repeated for --help without importing numpy at registration
@@ -240,7 +240,7 @@ def _given_wind(
     if args.uniform_wind:
         if args.wind_csv is not None:
             raise QuadgslError("--uniform-wind and --wind-csv exclude each other")
-        return uniform(sc), "given: uniform (inlet speed, inlet to outlet)", None
+        return uniform(sc), "uniform (inlet speed, inlet to outlet)", None
     spec = None
     if args.wind_csv is not None:
         origin = tuple(args.csv_origin) if args.csv_origin is not None else (0.0, 0.0, 0.0)
@@ -264,7 +264,8 @@ def cmd_build(args: argparse.Namespace) -> int:
     )
     A.check_output(args.out, "--out", "file")
     sc = load_scenario(args.scenario)
-    wind, model, check = _given_wind(args, sc, inlet_outlet_uniform_wind, build_wind, CsvSpec)
+    with warnings_to_stderr():
+        wind, model, check = _given_wind(args, sc, inlet_outlet_uniform_wind, build_wind, CsvSpec)
     t0 = time.perf_counter()
     try:
         f = build_field(
@@ -286,8 +287,9 @@ def cmd_build(args: argparse.Namespace) -> int:
         "seconds": round(dt, 2),
         "bytes": args.out.stat().st_size,
         "wind_model": f.meta["wind_model"],
-        "wind_check": check.as_dict() if check is not None else None,
     }
+    if check is not None:
+        summary["wind_check"] = check.as_dict()
     if args.json:
         print_json(summary)
     else:
@@ -313,11 +315,25 @@ def cmd_generate(args: argparse.Namespace) -> int:
     return 0
 
 
+def wind_source_label(model: str | None) -> str:
+    """What the field's wind is, from its ``wind_model``: "solved" by quadgsl's flow solver or
+    "given" (a CFD series, a uniform wind, a caller's series), with the model text."""
+    text = str(model or "")
+    if text.startswith("uniform"):
+        return f"given: {text}"
+    if text.startswith("given"):
+        rest = text.split(":", 1)[1].strip() if ":" in text else "by the caller of build_field"
+        return f"given: {rest}"
+    return f"solved: {text}" if text else "given: unnamed"
+
+
 def cmd_info(args: argparse.Namespace) -> int:
     # numpy and the field loader: imported when the command runs
     from quadgsl.plume.field import load_field
 
-    info = load_field(args.field).info()
+    f = load_field(args.field)
+    info = f.info()
+    info["wind_source"] = wind_source_label(f.meta.get("wind_model"))
     if args.json:
         print_json(info)
     else:

@@ -3,9 +3,24 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import sys
+import warnings
+from collections.abc import Iterator
 
 from quadgsl.cli import args as A
 from quadgsl.io import print_json
+
+
+@contextlib.contextmanager
+def warnings_to_stderr() -> Iterator[None]:
+    """Print the warnings given inside the block as ``warning: MESSAGE`` lines on stderr (stdout
+    keeps only the result or the ``--json`` line)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        yield
+    for w in caught:
+        print(f"warning: {w.message}", file=sys.stderr)
 
 
 def help_of(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -110,14 +125,15 @@ def cmd_import_gaden(args: argparse.Namespace) -> int:
         build_fields=not args.no_fields,
     )
     # progress bars go to stderr, so they never mix with the --json line on stdout
-    summary = import_gaden(
-        args.scenario_dir,
-        args.simulation,
-        args.out,
-        params,
-        seed=args.seed,
-        progress=not args.no_progress,
-    )
+    with warnings_to_stderr():
+        summary = import_gaden(
+            args.scenario_dir,
+            args.simulation,
+            args.out,
+            params,
+            seed=args.seed,
+            progress=not args.no_progress,
+        )
     if args.json:
         print_json(summary)
     else:

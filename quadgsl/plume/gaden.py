@@ -237,7 +237,7 @@ def _wind_table(
         csv=str(prefix.resolve()),
         csv_dt=wdt,
         csv_height=round(room.z - room.floor, 6),
-        csv_origin=(arena.origin[0], arena.origin[1], room.floor),
+        csv_origin=(round(arena.origin[0], 6), round(arena.origin[1], 6), round(room.floor, 6)),
     )
 
 

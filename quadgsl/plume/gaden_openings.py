@@ -86,7 +86,7 @@ def _project(fp: np.ndarray, room: RoomSlice, arena: Arena) -> Opening | None:
     a0, a1 = max(0, a0), min(n_along, a1)
     if a1 <= a0:
         return None
-    return Opening(side, round(a0 * cell, 6), round(a1 * cell, 6))
+    return Opening(side, round(float(a0) * cell, 6), round(float(a1) * cell, 6))
 
 
 def scan_openings(outlet_paths: list[Path], room: RoomSlice, arena: Arena) -> list[GadenOpening]:
