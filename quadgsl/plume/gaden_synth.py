@@ -57,7 +57,7 @@ def _box(lo: tuple[float, float, float], hi: tuple[float, float, float]) -> trim
     ext = np.subtract(hi, lo)
     m = trimesh.creation.box(extents=ext)
     m.apply_translation(np.add(lo, hi) / 2)
-    return m
+    return trimesh.Trimesh(vertices=m.vertices, faces=m.faces, process=False)
 
 
 def _wall(side: str, lay: Layout, t: float, holes: list[Aperture]) -> list[trimesh.Trimesh]:
@@ -139,7 +139,7 @@ def write_gaden_folder(
     for a in lay.apertures:
         m = _slab(a.side, a.start, a.end, a.z0, a.z1, lx, ly, wall)
         m.apply_translation(shift)
-        m.export(sd / "cad_models" / f"{a.name}.stl")  # type: ignore[no-untyped-call]
+        m.export(sd / "cad_models" / f"{a.name}.stl")
     sx, sy, sz = lay.source
     (sd / "params" / "preproc_params.yaml").write_text(
         "gaden_preprocessing:\n  ros__parameters:\n"
@@ -227,7 +227,7 @@ def snake() -> Layout:
         inner=tuple(
             (x, 0.0 if i % 2 == 0 else 1.0, x + 0.2, 5.0 if i % 2 == 0 else 6.0)
             for i, x in enumerate((2.0, 4.0, 6.0, 8.0))
-        ),  # fmt: skip
+        ),
         source=(9.0, 1.0, 0.5),
     )
 
