@@ -22,6 +22,7 @@ import importlib.util
 import os
 import shutil
 import tempfile
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -188,7 +189,11 @@ def export_field(name_or_path: str | Path, out: str | Path, fmt: str) -> dict[st
         if fmt == "netcdf":
             ds.to_netcdf(tmp, engine=engine)
         else:
-            ds.to_zarr(tmp, mode="w")
+            with (
+                warnings.catch_warnings()
+            ):  # zarr 3 notes that consolidated metadata is an extension
+                warnings.simplefilter("ignore")
+                ds.to_zarr(tmp, mode="w")
         if out.is_dir() and fmt == "zarr":
             _remove_tree(out)
         os.replace(tmp, out)
