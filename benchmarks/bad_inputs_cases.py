@@ -12,6 +12,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from bad_inputs_gaden import gaden_entries
+
 REPO = Path(__file__).resolve().parents[1]
 FIELD = REPO / "fields" / "test_00.npz"
 SCENARIO = REPO / "scenarios" / "test_00.toml"
@@ -384,6 +386,14 @@ def _kinds() -> list[Case]:
     ]
 
 
+def _gaden() -> list[Case]:
+    """GADEN folders and CFD wind series with a bad value (:mod:`bad_inputs_gaden`)."""
+    return [
+        Case("GADEN or CFD input out of range", argv, setup, absent=absent)
+        for argv, setup, absent in gaden_entries()
+    ]
+
+
 def _valid() -> list[Case]:
     """Inputs that must work (they used to fail or give a wrong result)."""
     pair = [*RUN, "--scenario", "{tmp}/test_00.toml", "--start", "s0"]
@@ -420,6 +430,7 @@ def cases(full_disk: Path | None) -> list[Case]:
         *_overwrite(),
         *_names(),
         *_kinds(),
+        *_gaden(),
         *_valid(),
         *_stdout(),
     ]
