@@ -44,6 +44,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -332,7 +333,8 @@ def import_gaden(
     files = _wind_files(sdir, sim, preproc)
     flows = csv_inflow(files, openings, arena, room.floor)
     openings = [dataclasses.replace(go, inflow=f) for go, f in zip(openings, flows)]
-    roles = assign_roles(openings, params.inlet, params.outlet, arena.size)
+    src = (sim.source[0] - arena.origin[0], sim.source[1] - arena.origin[1])
+    roles = assign_roles(openings, params.inlet, params.outlet, arena.size, src)
     name = re.sub(r"[^A-Za-z0-9_.-]+", "_", f"{sdir.name}_{simulation}").lstrip(".")[:NAME_MAX]
     wind = _wind_table(files, _wind_dt(sdir, params) if files else 1.0, room, arena, params)
     label = f"{sdir.name}/{simulation}"
@@ -350,6 +352,14 @@ def import_gaden(
     out = Path(out_dir)
     toml_path = save_scenario(scenario, out / f"{name}.toml")
     summary = _summary(toml_path, scenario, room, arena, roles, files, check, sim)
+    if not files and summary["ignored_outlets"]:
+        msg = (
+            f"{sdir}: the solved wind models the inlet and the outlet only; openings "
+            f"{', '.join(summary['ignored_outlets'])} stay closed (give a CFD wind, or choose "
+            "with --inlet/--outlet)"
+        )
+        warnings.warn(msg, UserWarning, stacklevel=2)
+        summary["warnings"].append(msg)
     if params.build_fields:
         field_path = out / f"{name}.npz"
         _write_field(scenario, field_path, ws, model, float(cell), seed, progress)

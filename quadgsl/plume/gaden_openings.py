@@ -4,14 +4,16 @@ Every outlet STL is scanned over its whole height (:func:`scan_openings`): it is
 one cell apart from its bottom to its top (at most :data:`MAX_SCAN_LEVELS`), the union of the
 cross-sections is its footprint and the levels that cut it give its vertical extent, so a window
 at 1.2–1.8 m is found whatever the slice height of the arena. The footprint is projected on the
-arena wall it is nearest to.
+arena wall it is nearest to. An STL holding several pieces (all the windows of a building in one
+file) gives one opening per connected piece, named ``STEM#1``, ``STEM#2``, ... west to east.
 
 Roles (:func:`assign_roles`): GADEN lists every door and window as an outlet, its CFD case
 decides where air enters. The roles come from, in this order: the user (``inlet`` / ``outlet``:
 an opening's name, i.e. its STL file stem, or a wall side); the CFD wind (:func:`csv_inflow`: the
 mean inward normal wind through the opening's own area and heights; the most inflow is the inlet,
-the most outflow the outlet); the widest opening is the outlet and the second widest the inlet;
-one opening alone makes the opposite wall the inlet. A solved wind models one inlet and one
+the most outflow the outlet); else the opening nearest the gas source is the inlet and the one
+farthest from it the outlet (so that a solved flow carries the gas across the arena); one opening
+alone is the outlet and the opposite wall the inlet. A solved wind models one inlet and one
 outlet; a CFD wind carries every opening, and each one's measured flow is reported.
 """
 
@@ -22,6 +24,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+import trimesh
 from scipy.spatial import cKDTree
 
 from quadgsl import QuadgslError
@@ -91,31 +94,52 @@ def _project(fp: np.ndarray, room: RoomSlice, arena: Arena) -> Opening | None:
 
 def scan_openings(outlet_paths: list[Path], room: RoomSlice, arena: Arena) -> list[GadenOpening]:
     """Every outlet STL that reaches the arena's walls, scanned over its height (module doc)."""
-    shape = room.blocked.shape
     out = []
     for p in outlet_paths:
-        mesh = read_mesh(p)
-        lo = max(float(mesh.bounds[0][2]), room.floor)
-        hi = min(float(mesh.bounds[1][2]), room.ceiling)
-        if hi <= lo:
-            continue
-        n = int(np.clip(math.ceil((hi - lo) / room.cell - 1e-6), 1, MAX_SCAN_LEVELS))
-        dz = (hi - lo) / n
-        fp = np.zeros(shape, bool)
-        hit = []
-        for k in range(n):
-            z = lo + (k + 0.5) * dz
-            f = footprint(mesh, z, room.origin, shape, room.cell)
-            if f.any():
-                fp |= f
-                hit.append(z)
-        op = _project(fp, room, arena) if hit else None
-        if op is None:
-            continue
-        z0 = max(lo, min(hit) - 0.5 * dz) - room.floor
-        z1 = min(hi, max(hit) + 0.5 * dz) - room.floor
-        out.append(GadenOpening(p.stem, p, op, round(z0, 6), round(z1, 6)))
+        parts = _parts(read_mesh(p))
+        for k, mesh in enumerate(parts):
+            name = p.stem if len(parts) == 1 else f"{p.stem}#{k + 1}"
+            go = _scan(mesh, name, p, room, arena)
+            if go is not None:
+                out.append(go)
     return out
+
+
+def _parts(mesh: trimesh.Trimesh) -> list[trimesh.Trimesh]:
+    """The connected pieces of an outlet STL (one file may hold several doors or windows),
+    ordered west to east, then south to north."""
+    merged = trimesh.Trimesh(vertices=mesh.vertices, faces=mesh.faces, process=True)
+    parts = list(merged.split(only_watertight=False)) if len(merged.faces) else []
+    if len(parts) <= 1:
+        return [mesh]
+    return sorted(parts, key=lambda m: (round(float(m.bounds[0][0]), 3), float(m.bounds[0][1])))
+
+
+def _scan(
+    mesh: trimesh.Trimesh, name: str, p: Path, room: RoomSlice, arena: Arena
+) -> GadenOpening | None:
+    """One outlet piece cut over its height and projected on the arena's walls (None: misses)."""
+    shape = room.blocked.shape
+    lo = max(float(mesh.bounds[0][2]), room.floor)
+    hi = min(float(mesh.bounds[1][2]), room.ceiling)
+    if hi <= lo:
+        return None
+    n = int(np.clip(math.ceil((hi - lo) / room.cell - 1e-6), 1, MAX_SCAN_LEVELS))
+    dz = (hi - lo) / n
+    fp = np.zeros(shape, bool)
+    hit = []
+    for k in range(n):
+        z = lo + (k + 0.5) * dz
+        f = footprint(mesh, z, room.origin, shape, room.cell)
+        if f.any():
+            fp |= f
+            hit.append(z)
+    op = _project(fp, room, arena) if hit else None
+    if op is None:
+        return None
+    z0 = max(lo, min(hit) - 0.5 * dz) - room.floor
+    z1 = min(hi, max(hit) + 0.5 * dz) - room.floor
+    return GadenOpening(name, p, op, round(z0, 6), round(z1, 6))
 
 
 def _frames(files: list[Path]) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -195,8 +219,8 @@ def _overlap(a: Opening, b: Opening) -> bool:
 @dataclass(frozen=True)
 class Roles:
     """The scenario's ``inlet`` and ``outlet``, every opening with its role, and what chose the
-    inlet and the outlet (``chosen_by``: "--inlet/--outlet", "csv inflow", "width", "opposite
-    wall")."""
+    inlet and the outlet (``chosen_by``: "--inlet/--outlet", "csv inflow", "source and distance",
+    "width", "opposite wall")."""
 
     inlet: Opening
     outlet: Opening
@@ -217,43 +241,90 @@ def _by_flow(ops: list[GadenOpening]) -> tuple[GadenOpening, GadenOpening] | Non
     return out[1], inn[1]
 
 
+def _user(
+    arg: str, ops: list[GadenOpening], flag: str, size: tuple[float, float], whole: bool
+) -> tuple[GadenOpening | None, Opening]:
+    """The opening or wall the user named: a wall is the whole wall (``whole``), else its widest
+    opening (the whole wall when it has none)."""
+    pick = _pick(arg, ops, flag)
+    if isinstance(pick, GadenOpening):
+        return pick, pick.opening
+    on_side = sorted((go for go in ops if go.opening.side == pick), key=lambda g: -g.opening.width)
+    if whole or not on_side:
+        return None, _whole_wall(pick, size)
+    return on_side[0], on_side[0].opening
+
+
+def _dist(a: tuple[float, float], b: tuple[float, float]) -> float:
+    return math.hypot(a[0] - b[0], a[1] - b[1])
+
+
+def _auto(
+    ops: list[GadenOpening], size: tuple[float, float], source: tuple[float, float] | None
+) -> tuple[GadenOpening, GadenOpening | None, str]:
+    """``(outlet, inlet, chosen_by)`` without the user: the CFD flow, else the opening nearest
+    the source is the inlet and the one farthest from it the outlet, else width."""
+    flow = _by_flow(ops)
+    if flow:
+        return flow[0], flow[1], "csv inflow"
+    by_width = sorted(ops, key=lambda go: -go.opening.width)
+    if len(ops) < 2 or source is None:
+        return by_width[0], (by_width[1] if len(ops) > 1 else None), "width"
+    src = source
+    inn = min(by_width, key=lambda go: _dist(go.opening.centre(size), src))
+    c_in = inn.opening.centre(size)
+    rest = [go for go in by_width if go is not inn]
+    out = max(rest, key=lambda go: _dist(go.opening.centre(size), c_in))
+    return out, inn, "source and distance"
+
+
 def assign_roles(
     ops: list[GadenOpening],
     inlet_arg: str | None,
     outlet_arg: str | None,
     size: tuple[float, float],
+    source: tuple[float, float] | None = None,
 ) -> Roles:
-    """The scenario's inlet and outlet among ``ops`` (rules in the module docstring)."""
+    """The scenario's inlet and outlet among ``ops`` (rules in the module docstring); ``source``:
+    the gas source ``(x, y)`` in the arena's frame."""
     if not ops:
         raise QuadgslError("no GADEN outlet reaches the arena's walls")
-    by_width = sorted(ops, key=lambda go: -go.opening.width)
-    flow = _by_flow(ops)
-    chosen = "csv inflow" if flow else "width"
-    out_go: GadenOpening | None = flow[0] if flow else by_width[0]
+    auto_out, in_go, chosen = _auto(ops, size, source)
+    out_go: GadenOpening | None = auto_out
+    outlet = auto_out.opening
+    inlet = in_go.opening if in_go is not None else None
     if outlet_arg is not None:
-        pick = _pick(outlet_arg, ops, "--outlet")
-        on_side = [go for go in by_width if isinstance(pick, str) and go.opening.side == pick]
-        out_go = pick if isinstance(pick, GadenOpening) else (on_side[0] if on_side else None)
-        chosen = "--inlet/--outlet"
-    outlet = out_go.opening if out_go is not None else _whole_wall(str(pick), size)
-    rest = [go for go in (by_width if not flow else [flow[1]] + by_width) if go is not out_go]
-    in_go: GadenOpening | None = next((go for go in rest if not _overlap(go.opening, outlet)), None)
+        out_go, outlet = _user(outlet_arg, ops, "--outlet", size, whole=False)
     if inlet_arg is not None:
-        ipick = _pick(inlet_arg, ops, "--inlet")
-        in_go = ipick if isinstance(ipick, GadenOpening) else None
-        inlet = in_go.opening if in_go is not None else _whole_wall(str(ipick), size)
+        in_go, inlet = _user(inlet_arg, ops, "--inlet", size, whole=True)
+    if outlet_arg is not None or inlet_arg is not None:
         chosen = "--inlet/--outlet"
-    elif in_go is not None:
-        inlet = in_go.opening
-    else:
+    clash = inlet is not None and (
+        (in_go is out_go and in_go is not None) or _overlap(inlet, outlet)
+    )
+    if clash and inlet_arg is None:  # re-choose the inlet around the user's outlet
+        free = [go for go in ops if go is not out_go and not _overlap(go.opening, outlet)]
+        c = source if source is not None else outlet.centre(size)
+        pick = (min if source is not None else max)(
+            free, key=lambda go: _dist(go.opening.centre(size), c), default=None
+        )
+        in_go, inlet = pick, (pick.opening if pick is not None else None)
+    elif clash and outlet_arg is None and inlet is not None:  # the outlet around the user's inlet
+        free = [go for go in ops if go is not in_go and not _overlap(go.opening, inlet)]
+        c_in = inlet.centre(size)
+        if free:
+            out_go = max(free, key=lambda go: _dist(go.opening.centre(size), c_in))
+            outlet = out_go.opening
+    if inlet is None:
         inlet = _whole_wall(OPPOSITE[outlet.side], size)
-        chosen = "opposite wall" if chosen == "width" else chosen
+        chosen = chosen if chosen == "--inlet/--outlet" else "opposite wall"
     if _overlap(inlet, outlet):
         raise QuadgslError(
             f"inlet {inlet.side} {inlet.start:g}..{inlet.end:g} m overlaps the outlet "
             f"{outlet.side} {outlet.start:g}..{outlet.end:g} m: choose another --inlet/--outlet"
         )
-    return Roles(inlet, outlet, out_go.path if out_go else None, _roles(ops, in_go, out_go), chosen)
+    stl = out_go.path if out_go is not None else None
+    return Roles(inlet, outlet, stl, _roles(ops, in_go, out_go), chosen)
 
 
 def _roles(

@@ -118,7 +118,8 @@ def test_import_without_wind_solves_it_with_the_chosen_inlet(tmp_path):
 def test_two_doors_one_is_the_inlet(tmp_path, with_wind):
     """With CSV wind the door the air comes in through is the inlet (here the narrower east door
     would be the outlet by width, but the CFD wind blows east, so the west door is the inlet);
-    without CSV the widest door is the outlet and the other the inlet."""
+    without CSV the door nearest the source (the west one) is the inlet and the other the
+    outlet."""
     sd = _make_gaden(tmp_path, with_wind=with_wind, west_door=True)
     res = import_gaden(
         sd, "sim1", tmp_path / "o", GadenImportParams(build_fields=False), progress=False
@@ -129,7 +130,8 @@ def test_two_doors_one_is_the_inlet(tmp_path, with_wind):
             2.6
         )
     else:
-        assert res["outlet"]["side"] == "west" and res["inlet"]["side"] == "east"
+        assert res["outlet"]["side"] == "east" and res["inlet"]["side"] == "west"
+        assert res["inlet"]["chosen_by"] == "source and distance"
     assert res["ignored_outlets"] == []
 
 
