@@ -96,6 +96,25 @@ GAS_ALIASES: dict[str, str] = {
 }
 
 
+#: First ionization energy (eV) of each gas (NIST Chemistry WebBook values); None for the
+#: mixtures. A photo-ionization detector (PID) responds to a gas only below its lamp's energy.
+IONIZATION_EV: dict[str, float | None] = {
+    "ethanol": 10.48, "methane": 12.61, "hydrogen": 15.43, "propanol": 10.22, "chlorine": 11.48,
+    "fluorine": 15.70, "acetone": 9.70, "neon": 21.56, "helium": 24.59, "biogas": None,
+    "butane": 10.53, "co2": 13.78, "co": 14.01, "smoke": None,
+}  # fmt: skip
+
+#: The usual PID lamp (eV).
+PID_LAMP_EV = 10.6
+
+
+def pid_detects(name: str, lamp_ev: float = PID_LAMP_EV) -> bool:
+    """Whether a PID with a ``lamp_ev`` lamp responds to the gas ``name`` (its ionization energy
+    below the lamp's; mixtures: no)."""
+    ie = IONIZATION_EV[gas(name).name]
+    return ie is not None and ie < lamp_ev
+
+
 def gas(name: str) -> Gas:
     """The gas called ``name`` (a quadgsl name or a :data:`GAS_ALIASES` spelling, any case)."""
     key = str(name).strip().lower()
@@ -114,4 +133,14 @@ def gas_by_gaden_id(gaden_id: int) -> Gas:
     raise QuadgslError(f"GADEN gas_type {gaden_id!r} is not a GADEN gas (known: {known})")
 
 
-__all__ = ["GAS_ALIASES", "GAS_TABLE", "M_AIR", "Gas", "gas", "gas_by_gaden_id"]
+__all__ = [
+    "GAS_ALIASES",
+    "GAS_TABLE",
+    "IONIZATION_EV",
+    "M_AIR",
+    "PID_LAMP_EV",
+    "Gas",
+    "gas",
+    "gas_by_gaden_id",
+    "pid_detects",
+]

@@ -40,3 +40,11 @@ def test_molecular_data_is_physical():
         g = gas(name)
         assert g.specific_gravity == pytest.approx(g.molar_mass / M_AIR, rel=0.03)
     assert gas("hydrogen").specific_gravity < 1 < gas("butane").specific_gravity
+
+
+def test_pid_detects_the_vocs_not_the_light_gases():
+    from quadgsl.scenario.gases import IONIZATION_EV, pid_detects
+
+    assert set(IONIZATION_EV) == set(GAS_TABLE)
+    assert all(pid_detects(g) for g in ("ethanol", "acetone", "propanol", "butane"))
+    assert not any(pid_detects(g) for g in ("methane", "hydrogen", "co2", "co", "helium", "biogas"))
