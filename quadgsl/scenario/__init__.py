@@ -18,7 +18,9 @@ The TOML layout (every table optional except ``size``, ``inlet``, ``outlet`` and
     seed = 1
     [inlet]   side = "west", start = 0.0, end = 15.0
     [outlet]  side = "east", start = 0.0, end = 15.0
-    [wind]    speed = 0.5, fluctuation = 0.1
+    [wind]    speed = 0.5, fluctuation = 0.1   # or a CFD series instead of the solver:
+              csv = "wind/NAME", csv_dt = 1.0, csv_height = 0.5, csv_origin = [x, y, z],
+              source = "csv"                   # "csv-zero" when the series is all zero
     [source]  x = 3.0, y = 7.5, z = 0.3, release_rate = 10.0, gas = "ethanol"
     [filaments] ppm_center = 10.0, sigma0 = 0.1, gamma = 0.001, noise = 0.02,
                 variable_rate = true, dt = 0.1
