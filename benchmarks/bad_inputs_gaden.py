@@ -1,6 +1,7 @@
 """The GADEN and CFD bad inputs of :mod:`bad_inputs`: GADEN folders generated in GADEN's layout
 (:mod:`quadgsl.plume.gaden_synth`) with one bad value each, and CFD CSV series with absurd or
-missing numbers. Each entry is ``(argv, setup, absent)``; :mod:`bad_inputs_cases` makes the cases."""
+missing numbers. Each entry is ``(argv, setup, absent)``; :mod:`bad_inputs_cases` makes the
+cases."""
 
 from __future__ import annotations
 
