@@ -149,6 +149,13 @@ def _add_show_generate(sub: argparse._SubParsersAction) -> None:
     )
     w.add_argument("--out", type=Path, default=None, metavar="FILE.png", help="output PNG")
     w.add_argument(
+        "--video",
+        type=Path,
+        default=None,
+        metavar="FILE.mp4",
+        help="also (or instead of --out) a video of the plume alone over the field's time",
+    )
+    w.add_argument(
         "--png",
         type=Path,
         dest="out",
@@ -369,16 +376,42 @@ def cmd_show(args: argparse.Namespace) -> int:
     from quadgsl.plume.field import load_field
     from quadgsl.plume.plots import plot_field
 
-    if args.out is None:
-        raise QuadgslError("--out FILE.png is required")
-    A.check_output(args.out, "--out", "file", suffix=".png")
+    if args.out is None and args.video is None:
+        raise QuadgslError("--out FILE.png (or --video FILE.mp4) is required")
+    if args.out is not None:
+        A.check_output(args.out, "--out", "file", suffix=".png")
+    if args.video is not None:
+        A.check_output(args.video, "--video", "file", suffix=".mp4")
     f = load_field(args.field)
     t = f.duration_s if args.time is None else args.time
-    try:
-        plot_field(f, t, args.out, z=args.z, mean=args.mean)
-    except OSError as exc:
-        raise QuadgslError(f"--out {args.out}: cannot write: {exc.strerror or exc}") from None
-    print(f"wrote {args.out}")
+    res: dict[str, str] = {}
+    if args.out is not None:
+        try:
+            plot_field(f, t, args.out, z=args.z, mean=args.mean)
+        except OSError as exc:
+            raise QuadgslError(f"--out {args.out}: cannot write: {exc.strerror or exc}") from None
+        res["out"] = str(args.out)
+    if args.video is not None:
+        write_field_video(f, args.video)
+        res["video"] = str(args.video)
+    for path in res.values():
+        print(f"wrote {path}")
     if args.json:
-        print_json({"out": str(args.out)})
+        print_json(res)
     return 0
+
+
+def write_field_video(field: Any, path: Path) -> None:
+    """``fields show --video``: the plume alone over the field's time, by
+    :func:`quadgsl.sim.plume_video.write_plume_video` (a clear error in a build without it)."""
+    try:
+        # the video writer (MuJoCo-free but with ffmpeg/matplotlib): imported only for --video
+        from quadgsl.sim.plume_video import write_plume_video
+    except ImportError:
+        raise QuadgslError(
+            "--video: the plume video writer (quadgsl.sim.plume_video) is not in this build"
+        ) from None
+    try:
+        write_plume_video(field, path)
+    except OSError as exc:
+        raise QuadgslError(f"--video {path}: cannot write: {exc.strerror or exc}") from None

@@ -78,3 +78,22 @@ def test_cli_export_and_bad_format(tiny_field, tmp_path, capsys):
     assert out.is_file() and "wrote" in capsys.readouterr().out
     with pytest.raises(QuadgslError, match=r"--format must be one of netcdf\|zarr"):
         export_field(tiny_field, tmp_path / "g.x", "hdf5")
+
+
+def test_fields_show_video_calls_the_plume_video_writer(tiny_field, tmp_path, monkeypatch, capsys):
+    import sys
+    import types
+
+    from quadgsl.cli import main
+
+    out = tmp_path / "p.mp4"
+    calls = []
+    if importlib.util.find_spec("quadgsl.sim.plume_video") is None:
+        monkeypatch.setitem(sys.modules, "quadgsl.sim.plume_video", None)
+        assert main(["fields", "show", str(tiny_field), "--video", str(out)]) != 0
+        assert "plume video writer" in capsys.readouterr().err
+    mod = types.ModuleType("quadgsl.sim.plume_video")
+    mod.write_plume_video = lambda field, path, **kw: calls.append((field.scenario.name, path))
+    monkeypatch.setitem(sys.modules, "quadgsl.sim.plume_video", mod)
+    assert main(["fields", "show", str(tiny_field), "--video", str(out), "--json"]) == 0
+    assert calls == [(load_field(tiny_field).scenario.name, out)]
