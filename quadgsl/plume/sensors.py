@@ -21,6 +21,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from quadgsl import QuadgslError
+from quadgsl.scenario.gases import GAS_TABLE, PID_LAMP_EV, pid_detects
 
 
 class Sampled(Protocol):
@@ -289,8 +290,18 @@ def make_sensor(kind: str, **kwargs: Any) -> Any:
 
 
 def gas_sensor_for(gas: str, **kwargs: Any) -> PidSensor | Co2Sensor:
-    """The natural gas sensor for a scenario's gas: CO2 → NDIR, otherwise a PID (ppm)."""
-    return Co2Sensor(**kwargs) if gas == "co2" else PidSensor(**kwargs)
+    """The natural gas sensor for a scenario's gas: CO2 → NDIR, a gas a PID ionizes → PID (ppm);
+    any other gas (methane, hydrogen, ...: :func:`quadgsl.scenario.gases.pid_detects`) has no
+    sensor model here and raises naming it."""
+    if gas == "co2":
+        return Co2Sensor(**kwargs)
+    if not pid_detects(gas):
+        seen = ", ".join(g for g in GAS_TABLE if g == "co2" or pid_detects(g))
+        raise QuadgslError(
+            f"gas {gas!r}: no sensor model (a {PID_LAMP_EV:g} eV PID does not ionize it); "
+            f"modelled gases: {seen}"
+        )
+    return PidSensor(**kwargs)
 
 
 __all__ = [

@@ -48,3 +48,12 @@ def test_pid_detects_the_vocs_not_the_light_gases():
     assert set(IONIZATION_EV) == set(GAS_TABLE)
     assert all(pid_detects(g) for g in ("ethanol", "acetone", "propanol", "butane"))
     assert not any(pid_detects(g) for g in ("methane", "hydrogen", "co2", "co", "helium", "biogas"))
+
+
+def test_a_gas_without_a_sensor_model_is_one_clear_error():
+    from quadgsl.plume.sensors import Co2Sensor, PidSensor, gas_sensor_for
+
+    assert isinstance(gas_sensor_for("ethanol"), PidSensor)
+    assert isinstance(gas_sensor_for("co2"), Co2Sensor)
+    with pytest.raises(QuadgslError, match=r"gas 'hydrogen': no sensor model .*modelled gases: "):
+        gas_sensor_for("hydrogen")
