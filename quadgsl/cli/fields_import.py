@@ -52,8 +52,8 @@ def add_import(subparsers: argparse._SubParsersAction) -> None:
             "OUT/NAME.npz. The STL meshes are sliced at --slice-height (default: the source "
             "height); the arena is the free region around GADEN's empty point; every outlet STL "
             "(door, window) is scanned over its own height; the inlet and the outlet are --inlet "
-            "and --outlet, else the openings the CFD wind enters and leaves by, else the two "
-            "widest. The TOML names the wind CSV series, so `quadgsl fields build` of it rebuilds "
+            "and --outlet, else the openings the CFD wind enters and leaves by, else the "
+            "opening nearest the source (inlet) and the one farthest from it (outlet). The TOML names the wind CSV series, so `quadgsl fields build` of it rebuilds "
             "the same flow; without wind CSV files the wind is solved at --wind-speed."
         ),
     )
