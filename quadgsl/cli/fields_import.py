@@ -53,8 +53,9 @@ def add_import(subparsers: argparse._SubParsersAction) -> None:
             "height); the arena is the free region around GADEN's empty point; every outlet STL "
             "(door, window) is scanned over its own height; the inlet and the outlet are --inlet "
             "and --outlet, else the openings the CFD wind enters and leaves by, else the "
-            "opening nearest the source (inlet) and the one farthest from it (outlet). The TOML names the wind CSV series, so `quadgsl fields build` of it rebuilds "
-            "the same flow; without wind CSV files the wind is solved at --wind-speed."
+            "opening nearest the source (inlet) and the one farthest from it (outlet). The TOML "
+            "names the wind CSV series, so `quadgsl fields build` of it rebuilds the same flow; "
+            "without wind CSV files the wind is solved at --wind-speed."
         ),
     )
     g.add_argument("scenario_dir", metavar="SCENARIO_DIR", help="the GADEN scenario folder")
