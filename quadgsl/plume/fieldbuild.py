@@ -21,6 +21,7 @@ from tqdm import tqdm
 
 from quadgsl import QuadgslError, __version__
 from quadgsl.budget import check_budget, estimate_grid_cells
+from quadgsl.plume.cfd_wind import build_wind
 from quadgsl.plume.fieldfile import FORMAT, FORMAT_VERSION, checksum
 from quadgsl.plume.filaments import FilamentModel, SimParams, WindLike
 from quadgsl.plume.interp import FloatArray
@@ -145,7 +146,12 @@ def check_build_budget(sc: Scenario, params: FieldParams, solve_wind: bool = Tru
 def default_wind(
     scenario: Scenario, params: FieldParams, seed: int, progress: bool
 ) -> tuple[WindLike, str]:
-    """The flow solver's wind for ``scenario`` (:mod:`quadgsl.plume.wind`): ``(wind, model)``."""
+    """The scenario's wind: its CFD CSV series when its ``[wind]`` names one
+    (:func:`quadgsl.plume.cfd_wind.build_wind`), else the flow solver's (:mod:`quadgsl.plume.wind`):
+    ``(wind, model)``."""
+    given, model, _ = build_wind(scenario, params.wind_cell)
+    if given is not None and model is not None:
+        return given, model
     w = solve_for_scenario(
         scenario,
         resolution=params.wind_cell,

@@ -127,6 +127,13 @@ def test_empty_room_zero_wind_is_warned_recorded_and_rebuilds_still(tmp_path, ca
     a, b = _arrays(res["fields"]), _arrays(out)
     assert a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
     assert not np.any(a["wind_u"]) and not np.any(a["wind_v"])
+    # the Python route too (what `train --scenarios FILE.toml` builds into its cache)
+    from quadgsl.plume.field import build_field
+
+    with pytest.warns(UserWarning, match="every wind value is zero"):
+        build_field(res["scenario"], out_path=tmp_path / "py.npz", progress=False)
+    c = _arrays(tmp_path / "py.npz")
+    assert all(np.array_equal(a[k], c[k]) for k in a)
 
 
 @pytest.mark.slow
