@@ -9,7 +9,9 @@ when ``t`` reaches the next tick of its clock (``k / rate_hz``) and otherwise re
 reading (a zero-order hold). Noise comes only from the generator given to ``reset(rng)``.
 
 Dynamics use the elapsed time between measurements, so a sensor sampled slower than its rate
-still integrates correctly (the first-order filter ``α = Δt / (τ + Δt)`` of GADEN).
+still integrates correctly (the first-order filter ``α = Δt / (τ + Δt)`` of GADEN). The models
+themselves are the array functions of :mod:`quadgsl.plume.sensor_batch`, called here with N = 1
+(the grid environment calls them over its whole batch).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from quadgsl import QuadgslError
+from quadgsl.plume import sensor_batch as sb
 
 
 class Sampled(Protocol):
@@ -134,21 +137,22 @@ class MoxSensor:
     def steady_ratio(self, ppm: float) -> float:
         """RS/R0 after a long exposure to ``ppm``."""
         m = self.model
-        if ppm <= 0:
-            return m.clean_air_ratio
-        ratio: float = m.a * ppm**m.b
-        return min(m.clean_air_ratio, ratio)
+        return float(sb.mox_steady_ratio(ppm, m.a, m.b, m.clean_air_ratio))
+
+    def to_ppm(self, reading: float) -> float:
+        """A resistance reading (ohm) inverted to ppm (GADEN's power law; 0 in clean air)."""
+        m = self.model
+        return float(sb.mox_ppm(reading, m.a, m.b, m.clean_air_ratio, m.r0))
 
     def sample(self, t: float, position: np.ndarray, rotation: np.ndarray, field: Sampled) -> float:
         if self.clock.due(t):
             dt = self.clock.advance(t)
             c = float(field.concentration(_point(position), t)[0])
-            target = self.steady_ratio(c)
-            tau = self.model.tau_rise if target < self._ratio else self.model.tau_decay
-            alpha = dt / (tau + dt)
-            self._ratio += alpha * (target - self._ratio)
-            r = self.model.r0 * self._ratio
-            self._reading = float(r * (1.0 + self.noise_rel * self.rng.standard_normal()))
+            m = self.model
+            target = sb.mox_steady_ratio(c, m.a, m.b, m.clean_air_ratio)
+            self._ratio = float(sb.mox_update(self._ratio, target, dt, m.tau_rise, m.tau_decay))
+            z = self.rng.standard_normal()
+            self._reading = float(sb.mox_read(self._ratio, z, m.r0, self.noise_rel))
         return self._reading
 
 
@@ -173,10 +177,9 @@ class PidSensor:
         if self.clock.due(t):
             dt = self.clock.advance(t)
             c = float(field.concentration(_point(position), t)[0])
-            self._level += dt / (self.tau + dt) * (c - self._level) if dt > 0 else (c - self._level)
-            self._reading = max(
-                0.0, self._level + self.noise_ppm * float(self.rng.standard_normal())
-            )
+            self._level = float(sb.pid_update(self._level, c, dt, self.tau))
+            z = float(self.rng.standard_normal())
+            self._reading = float(sb.pid_read(self._level, z, self.noise_ppm))
         return self._reading
 
 
@@ -204,16 +207,13 @@ class Co2Sensor:
         if self.clock.due(t):
             dt = self.clock.advance(t)
             c = float(field.concentration(_point(position), t)[0])
-            if self._level is None:
-                self._level = c
-            else:
-                self._level += dt / (self.tau + dt) * (c - self._level)
-            raw = (
-                self.background_ppm
-                + self._level
-                + self.noise_ppm * float(self.rng.standard_normal())
+            fresh = self._level is None
+            level = float(sb.co2_update(0.0 if fresh else self._level, fresh, c, dt, self.tau))
+            self._level = level
+            z = float(self.rng.standard_normal())
+            self._reading = float(
+                sb.co2_read(level, z, self.noise_ppm, self.background_ppm, self.resolution_ppm)
             )
-            self._reading = max(0.0, round(raw / self.resolution_ppm) * self.resolution_ppm)
         return self._reading
 
 
@@ -271,12 +271,9 @@ class Anemometer:
             w = np.asarray(field.wind(_point(position), t), dtype=float).reshape(3)
             r = np.asarray(rotation, dtype=float).reshape(3, 3)
             ws = r.T @ w  # world wind in the sensor frame
-            speed = math.hypot(ws[0], ws[1])
-            direction = math.atan2(ws[1], ws[0])
-            speed = max(0.0, speed + self.noise_speed * float(self.rng.standard_normal()))
-            direction += self.noise_direction * float(self.rng.standard_normal())
-            direction = math.atan2(math.sin(direction), math.cos(direction))
-            self._reading = WindReading(speed, direction)
+            z = self.rng.standard_normal(2)  # speed noise, then direction noise
+            speed, direction = sb.anemometer_read(ws[:2], z, self.noise_speed, self.noise_direction)
+            self._reading = WindReading(float(speed), float(direction))
         return self._reading
 
 
