@@ -121,15 +121,23 @@ def mox_ppm(
 
 # ----------------------------------------------------------------------------- anemometer
 def anemometer_read(
-    wind_xy: ArrayLike, z: ArrayLike, noise_speed: float, noise_direction: float
+    wind_xy: ArrayLike,
+    z: ArrayLike,
+    noise_speed: float,
+    noise_direction: float,
+    wrap: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
     """``(speed, direction)`` readings of horizontal winds ``wind_xy (..., 2)`` m/s in the
     sensor frame with standard normal draws ``z (..., 2)`` (speed noise, then direction noise):
-    speed ≥ 0 m/s, direction (rad, where the air moves towards) in (−π, π]."""
-    w = np.asarray(wind_xy, dtype=np.float64)
-    zz = np.asarray(z, dtype=np.float64)
+    speed ≥ 0 m/s, direction (rad, where the air moves towards) in (−π, π] (``wrap=False``: not
+    folded, for a caller that only takes its sine and cosine). Computed in the dtype of the
+    inputs (float32 inputs: float32 readings)."""
+    w = np.asarray(wind_xy)
+    zz = np.asarray(z)
     speed = np.maximum(0.0, np.hypot(w[..., 0], w[..., 1]) + noise_speed * zz[..., 0])
     direction = np.arctan2(w[..., 1], w[..., 0]) + noise_direction * zz[..., 1]
+    if not wrap:
+        return speed, direction
     return speed, np.arctan2(np.sin(direction), np.cos(direction))
 
 

@@ -26,6 +26,7 @@ window out of its planes (one fancy-indexing gather).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -51,6 +52,7 @@ from quadgsl.search.obs import (
     N_CHANNELS,
     ObsConfig,
 )
+from quadgsl.search.sensing import GAS_SENSORS, GridSensors, check_sensing, gas_sensor_kind
 
 N_ACTIONS = 8
 
@@ -74,6 +76,38 @@ class EnvConfig(DictRoundTrip):
     revisit: float = -0.01
     #: the revisit penalty stops growing after this many earlier visits (bounded reward scale).
     revisit_cap: int = 3
+    #: ``robot``: the robot's sensors at e-nose height, with noise and dynamics
+    #: (:mod:`quadgsl.search.sensing`); ``ideal``: the cell's field value, noise- and lag-free.
+    sensing: str = "robot"
+    #: robot sensing's gas sensor: ``auto`` (the scenario's gas: CO2 → NDIR, else PID) | ``pid``
+    #: | ``co2`` | ``mox`` (TGS2620).
+    gas_sensor: str = "auto"
+    #: robot sensing: a cell's reading averages the samples within this distance (m) of the
+    #: cell centre on the final approach (``MissionConfig.reading_radius``).
+    reading_radius: float = 0.15
+
+    def __post_init__(self) -> None:
+        check_sensing(self.sensing, "sensing mode")
+        if self.gas_sensor not in GAS_SENSORS:
+            raise QuadgslError(
+                f"unknown gas sensor {self.gas_sensor!r} (one of {', '.join(GAS_SENSORS)})"
+            )
+        if not (self.speed > 0 and 0 < self.reading_radius <= 1.0):
+            raise QuadgslError(
+                f"EnvConfig: speed must be > 0 m/s and reading_radius in (0, 1] m, got "
+                f"{self.speed}, {self.reading_radius}"
+            )
+
+    @property
+    def reading_s(self) -> float:
+        """The final-approach time (s) a robot-sensing cell reading averages over."""
+        return self.reading_radius / self.speed
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> EnvConfig:
+        """A stored config (checkpoint, ONNX metadata); one stored without a ``sensing`` entry
+        was made with ``ideal`` sensing."""
+        return super().from_dict({"sensing": "ideal", **d})
 
 
 class MapStack:
@@ -186,6 +220,12 @@ class GridEnv:
         n = obs_config.window
         self._window_view = sliding_window_view(self.planes, (n, n), axis=(2, 3))
         self._rot = DIHEDRAL.astype(np.float32)
+        #: the robot's sensors (robot sensing; their noise generator is spawned from ``rng``).
+        self.sensors: GridSensors | None = None
+        if config.sensing == "robot":
+            kinds = [gas_sensor_kind(m.gas, config.gas_sensor) for m in self.stack.maps]
+            move_s = (float(self.move_dt[0]), float(self.move_dt[1]))
+            self.sensors = GridSensors(kinds, B, move_s, config.reading_s, rng.spawn(1)[0])
 
     # ----------------------------------------------------------------------------- state I/O
     STATE_KEYS = (
@@ -206,12 +246,18 @@ class GridEnv:
     )
 
     def get_state(self) -> dict[str, np.ndarray]:
-        """All per-env arrays (copies), for checkpoints."""
-        return {k: getattr(self, k).copy() for k in self.STATE_KEYS}
+        """All per-env arrays (copies), for checkpoints (robot sensing: with the sensor
+        states as ``sensor_level``)."""
+        out = {k: getattr(self, k).copy() for k in self.STATE_KEYS}
+        if self.sensors is not None:
+            out["sensor_level"] = self.sensors.level.copy()
+        return out
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
         for k in self.STATE_KEYS:
             getattr(self, k)[...] = np.asarray(state[k])
+        if self.sensors is not None and "sensor_level" in state:
+            self.sensors.level[...] = np.asarray(state["sensor_level"])
 
     # ----------------------------------------------------------------------------- geometry
     def _to_transformed(self, cells: np.ndarray, tf: np.ndarray) -> np.ndarray:
@@ -221,8 +267,10 @@ class GridEnv:
         fwd = (fwd + (s - 1)) // 2
         return np.stack([fwd[:, 1], fwd[:, 0]], axis=1)
 
-    def _measure(self, idx: np.ndarray) -> None:
-        """Sample the fields at the current cells of envs ``idx`` and write the planes."""
+    def _measure(self, idx: np.ndarray, move: np.ndarray | None = None) -> None:
+        """Sample the fields at the current cells of envs ``idx`` and write the planes (robot
+        sensing: through the sensors, after a move ``move (n,)`` 0 orthogonal / 1 diagonal, or
+        None at an episode start)."""
         st = self.stack
         m, tf = self.map_id[idx], self.tf[idx]
         iy, ix = self.pos[idx, 0], self.pos[idx, 1]
@@ -234,6 +282,8 @@ class GridEnv:
         c = st.conc.reshape(-1)[src]
         w = st.wind.reshape(-1, 2)[src]  # (n, 2) original frame
         w = np.einsum("nij,nj->ni", self._rot[tf], w)
+        if self.sensors is not None:
+            c, w = self.sensors.sense(idx, m, c, w, move)
         cnt = self.count.reshape(-1)
         ci = idx * (st.S * st.S) + cell
         cnt[ci] += 1
@@ -344,7 +394,7 @@ class GridEnv:
         self.pos[moved] = new[moved]
         self.t[moved] += self.move_dt[a[moved]]
         self.path[moved] += self.move_len[a[moved]]
-        self._measure(moved)
+        self._measure(moved, a[moved] & 1 if self.sensors is not None else None)
         visits = self.count[self._ar, self.pos[:, 0], self.pos[:, 1]].astype(np.float64)
         success = ~collision & (np.abs(self.pos - self.src).max(axis=1) <= 1)
         reward = cfg.step + cfg.revisit * np.minimum(visits - 1, cfg.revisit_cap)

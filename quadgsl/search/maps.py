@@ -133,6 +133,10 @@ class GridMaps:
     cell: float = DEFAULT_CELL
     #: start of the stationary part of the field (s) that episodes loop over.
     steady_from_s: float = 0.0
+    #: the scenario's gas (``ethanol`` | ``co2`` ...): it picks the robot's gas sensor.
+    gas: str = "ethanol"
+    #: height (m) the field was sampled at; None: the field's default (the source height).
+    z: float | None = None
 
     @property
     def warmup_s(self) -> float:
@@ -194,6 +198,7 @@ class GridMaps:
         dilate_radius: float = 0.0,
         steady_from_s: float | None = None,
         name: str | None = None,
+        z: float | None = None,
     ) -> GridMaps:
         """Grid the field's ``scenario`` and sample its frames on the navigation grid.
 
@@ -202,17 +207,19 @@ class GridMaps:
         ``concentration_map``/``wind_map``, or ``grid_series``), such as the synthetic fields.
 
         ``steady_from_s`` default: the field's own ``steady_from_s``, else a third of the field
-        duration capped at 60 s."""
+        duration capped at 60 s. ``z``: the sampling height (m; default: the field's, the source
+        height)."""
         scen = field.scenario
+        at_z: dict[str, float] = {} if z is None else {"z": float(z)}
         occ = occupancy_grid(
             tuple(scen.size), scen.boxes_array(), cell=cell, dilate_radius=dilate_radius
         )
         if hasattr(field, "grid_series"):
-            times, conc, wind = field.grid_series(cell)
+            times, conc, wind = field.grid_series(cell, **at_z)
         else:
             times = np.asarray(field.times, dtype=float)
-            conc = np.stack([field.concentration_map(float(t), cell) for t in times])
-            wind = np.stack([field.wind_map(float(t), cell) for t in times])
+            conc = np.stack([field.concentration_map(float(t), cell, **at_z) for t in times])
+            wind = np.stack([field.wind_map(float(t), cell, **at_z) for t in times])
         times = np.asarray(times, dtype=float)
         conc = np.asarray(conc, dtype=np.float32)
         wind = np.asarray(wind, dtype=np.float32)[..., :2]
@@ -246,6 +253,8 @@ class GridMaps:
             source_cell=(sy, sx),
             cell=float(cell),
             steady_from_s=float(steady_from_s),
+            gas=str(getattr(getattr(scen, "source", None), "gas", "ethanol")),
+            z=None if z is None else float(z),
         )
 
     def save(self, path: str | os.PathLike[str]) -> None:
@@ -261,6 +270,8 @@ class GridMaps:
                 source_cell=np.array(self.source_cell),
                 cell=np.array(self.cell),
                 steady_from_s=np.array(self.steady_from_s),
+                gas=np.array(self.gas),
+                z=np.array(np.nan if self.z is None else self.z),
             )
 
     @classmethod
@@ -277,6 +288,8 @@ class GridMaps:
                 cell=float(z["cell"]),
                 # a cache may store the steady start under the name ``warmup_s``
                 steady_from_s=float(z["steady_from_s" if "steady_from_s" in z else "warmup_s"]),
+                gas=str(z["gas"]) if "gas" in z else "ethanol",
+                z=float(z["z"]) if "z" in z and np.isfinite(z["z"]) else None,
             )
 
 
@@ -285,13 +298,17 @@ def cache_dir() -> Path:
     return cache_root() / "gridmaps"
 
 
-def load_maps(spec: str, cell: float = DEFAULT_CELL, dilate_radius: float = 0.0) -> GridMaps:
-    """Grid maps of a scenario given by name, scenario/field file path, or ``synthetic:KIND``.
+def load_maps(
+    spec: str, cell: float = DEFAULT_CELL, dilate_radius: float = 0.0, z: float | None = None
+) -> GridMaps:
+    """Grid maps of a scenario given by name, scenario/field file path, or ``synthetic:KIND``,
+    sampled at height ``z`` m (default: the source height; a synthetic field is 2-D).
 
     Real fields come from ``quadgsl.plume.field.load_field`` (the shipped fields/ or a built
     one); the gridded result is cached as npz keyed by the field file's path and mtime."""
     if spec.startswith("synthetic:"):
         return GridMaps.from_field(synthetic_field(spec.split(":", 1)[1]), cell, dilate_radius)
+    at_z = "|gas" + ("" if z is None else f"|z={float(z)!r}")  # the cached maps record the gas
     field_path = _field_file(spec)
     key = None
     scenario_file = _scenario_file(spec)
@@ -303,7 +320,7 @@ def load_maps(spec: str, cell: float = DEFAULT_CELL, dilate_radius: float = 0.0)
     if field_path is not None:
         st = field_path.stat()
         key = hashlib.sha1(
-            f"{field_path.resolve()}|{st.st_mtime_ns}|{cell}|{dilate_radius}".encode()
+            f"{field_path.resolve()}|{st.st_mtime_ns}|{cell}|{dilate_radius}{at_z}".encode()
         ).hexdigest()[:16]
         cached = cache_dir() / f"{field_path.stem}-{key}.npz"
         if cached.exists():
@@ -313,14 +330,14 @@ def load_maps(spec: str, cell: float = DEFAULT_CELL, dilate_radius: float = 0.0)
                 pass
     if field_path is None and scenario_file is not None:
         # a scenario without a shipped field: build it with the plume field builder, cache it
-        return _built_maps(scenario_file, cell, dilate_radius)
+        return _built_maps(scenario_file, cell, dilate_radius, z)
     try:
         field = load_field(spec)
     except QuadgslError:
         raise
     except FileNotFoundError as exc:
         raise QuadgslError(f"scenario {spec!r} has no field: {exc}") from None
-    maps = GridMaps.from_field(field, cell, dilate_radius)
+    maps = GridMaps.from_field(field, cell, dilate_radius, z=z)
     if field_path is not None and key is not None:
         with contextlib.suppress(OSError):
             maps.save(cache_dir() / f"{field_path.stem}-{key}.npz")
@@ -349,10 +366,13 @@ def _scenario_file(spec: str) -> Path | None:
     return cand if cand.exists() else None
 
 
-def _built_maps(scenario_file: Path, cell: float, dilate_radius: float) -> GridMaps:
+def _built_maps(
+    scenario_file: Path, cell: float, dilate_radius: float, z: float | None = None
+) -> GridMaps:
     """Grid maps of a scenario file whose field is built (once) into the cache."""
     text = scenario_file.read_bytes()
-    key = hashlib.sha1(text + f"|{cell}|{dilate_radius}".encode()).hexdigest()[:16]
+    at_z = "|gas" + ("" if z is None else f"|z={float(z)!r}")  # the cached maps record the gas
+    key = hashlib.sha1(text + f"|{cell}|{dilate_radius}{at_z}".encode()).hexdigest()[:16]
     grid_cache = cache_dir() / f"{scenario_file.stem}-scn-{key}.npz"
     if grid_cache.exists():
         try:
@@ -366,7 +386,7 @@ def _built_maps(scenario_file: Path, cell: float, dilate_radius: float) -> GridM
         field = load_field(field_cache)
     else:
         field = build_field(scenario_file, out_path=field_cache)
-    maps = GridMaps.from_field(field, cell, dilate_radius)
+    maps = GridMaps.from_field(field, cell, dilate_radius, z=z)
     with contextlib.suppress(OSError):
         maps.save(grid_cache)
     return maps

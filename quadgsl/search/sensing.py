@@ -1,0 +1,239 @@
+"""How the grid environment senses: ``ideal`` (the cell's field value) or ``robot`` (the robot's
+sensors).
+
+``robot`` sensing (:class:`GridSensors`) gives every environment of a batch the body's sensors, run
+by the array models of :mod:`quadgsl.plume.sensor_batch` (the code the body's sensor objects
+call):
+
+- the field is sampled at the e-nose height of :class:`quadgsl.robot.params.RobotParams` on flat
+  ground (:func:`enose_height`, ≈ 0.24 m; maps loaded with ``load_maps(spec, z=enose_height())``)
+  instead of the source height;
+- the gas sensor is the scenario's (:func:`gas_sensor_kind`: CO2 → the NDIR sensor, other gases →
+  the PID, or the MOX TGS2620 when asked), with its noise and first-order dynamics: during a move
+  of ``T`` s (2.5 s orthogonal, 3.54 s diagonal at 0.2 m/s) it takes ``floor(T · rate)``
+  measurements of the concentration of the cell it walks to (held over the move, the grid's
+  frame rule), its state carried from one cell to the next;
+- the reading recorded for the cell, as on a mission (``quadgsl.sim.mission_sensing``): the mean
+  of the samples taken over the final approach, the last ``reading_radius / speed`` s of the move
+  (0.75 s: 8 gas samples at 10 Hz), in ppm above background (NDIR minus its 420 ppm ambient;
+  MOX resistance inverted to ppm); the wind the vector mean of the anemometer's noisy samples
+  over the same window (15 at 20 Hz).
+- at an episode start the robot has stood one orthogonal move time in its start cell (the
+  sensor state starts as on a mission: PID and NDIR at the first measured value, MOX in clean
+  air).
+
+Sensor noise comes from a generator spawned from the environment's (``ideal`` never draws it, so
+ideal runs stay as they were).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from typing import Any
+
+import numpy as np
+
+from quadgsl import QuadgslError
+from quadgsl.plume import sensor_batch as sb
+from quadgsl.plume.sensors import Anemometer, Co2Sensor, MoxSensor, PidSensor, gas_sensor_for
+from quadgsl.robot.params import DEFAULT_PARAMS, RobotParams
+
+#: the sensing modes of ``EnvConfig.sensing``.
+SENSING_MODES = ("ideal", "robot")
+#: the gas sensors of ``EnvConfig.gas_sensor``: ``auto`` = the scenario's gas picks it.
+GAS_SENSORS = ("auto", "pid", "co2", "mox")
+#: k of the detection threshold: background mean + k · σ of the clean-air per-cell reading.
+THRESHOLD_K = 3.0
+
+GasModel = PidSensor | Co2Sensor | MoxSensor
+
+
+def check_sensing(mode: str, what: str = "sensing") -> str:
+    """``mode`` if it is a sensing mode, else one QuadgslError naming the choices."""
+    if mode not in SENSING_MODES:
+        raise QuadgslError(f"unknown {what} {mode!r} (one of {', '.join(SENSING_MODES)})")
+    return mode
+
+
+def enose_height(params: RobotParams = DEFAULT_PARAMS) -> float:
+    """Height (m) of the e-nose above flat ground at the stance pose: trunk centre + the site's
+    z offset (≈ 0.236 m)."""
+    return float(params.stance_height + params.enose_pos[2])
+
+
+def sensing_height(mode: str) -> float | None:
+    """The height (m) to sample the maps at for a sensing mode (None: the source height)."""
+    return enose_height() if check_sensing(mode) == "robot" else None
+
+
+def gas_sensor_kind(gas: str, choice: str = "auto") -> str:
+    """``pid`` | ``co2`` | ``mox``: the gas sensor of a scenario's gas (``auto``: CO2 → NDIR,
+    otherwise the PID, as on a mission) or the one asked."""
+    if choice not in GAS_SENSORS:
+        raise QuadgslError(f"unknown gas sensor {choice!r} (one of {', '.join(GAS_SENSORS)})")
+    if choice != "auto":
+        return choice
+    return "co2" if isinstance(gas_sensor_for(gas), Co2Sensor) else "pid"
+
+
+def gas_model(kind: str) -> GasModel:
+    """The sensor object holding the parameters of a gas sensor kind (its defaults)."""
+    return {"pid": PidSensor, "co2": Co2Sensor, "mox": MoxSensor}[kind]()
+
+
+def _samples(duration: float, rate: float, window: float) -> tuple[int, int]:
+    """``(n, k)``: measurements during ``duration`` s at ``rate`` Hz and the last ``k`` of them
+    that fall in the final ``window`` s."""
+    n = max(1, int(math.floor(duration * rate + 1e-9)))
+    return n, min(n, max(1, int(round(window * rate))))
+
+
+class _GasKind:
+    """The per-move constants of one gas sensor kind: the decay powers ``q^j`` of the recorded
+    samples ``(moves, k)`` and ``q^n`` of the whole move ``(moves,)`` (per time constant)."""
+
+    def __init__(self, kind: str, durations: np.ndarray, window: float) -> None:
+        self.kind, self.model = kind, gas_model(kind)
+        rate = self.model.rate_hz
+        counts = [_samples(float(d), rate, window) for d in durations]
+        self.k = min(k for _, k in counts)
+        n = np.array([c[0] for c in counts], dtype=np.float64)
+        j = n[:, None] - self.k + 1 + np.arange(self.k)[None, :]  # indices of recorded samples
+        taus = (
+            (self.model.model.tau_rise, self.model.model.tau_decay)
+            if isinstance(self.model, MoxSensor)
+            else (self.model.tau,)
+        )
+        q = [float(sb.decay_factor(t, 1.0 / rate)) for t in taus]
+        self.q_read = [qq**j for qq in q]  # [(moves, k)] per time constant
+        self.q_move = [qq**n for qq in q]  # [(moves,)]
+
+    def initial(self, c: np.ndarray) -> np.ndarray:
+        """The state at the first measurement of an episode (PID / NDIR: ``c``; MOX: clean)."""
+        if isinstance(self.model, MoxSensor):
+            return np.full(c.shape, self.model.model.clean_air_ratio)
+        return c
+
+    def sense(
+        self, level: np.ndarray, c: np.ndarray, move: np.ndarray, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(reading ppm above background (n,), new state (n,))`` after a move of kind ``move``
+        (0 orthogonal, 1 diagonal) towards true concentration ``c (n,)`` from state ``level``."""
+        m = self.model
+        z = rng.standard_normal((len(c), self.k), dtype=np.float32)
+        if isinstance(m, MoxSensor):
+            mm = m.model
+            target = sb.mox_steady_ratio(c, mm.a, mm.b, mm.clean_air_ratio)
+            rise = target < level
+            qr = np.where(rise[:, None], self.q_read[0][move], self.q_read[1][move])
+            qn = np.where(rise, self.q_move[0][move], self.q_move[1][move])
+            states = target[:, None] + (level - target)[:, None] * qr
+            res = sb.mox_read(states, z, mm.r0, m.noise_rel)
+            ppm = sb.mox_ppm(res, mm.a, mm.b, mm.clean_air_ratio, mm.r0)
+            return ppm.mean(axis=1), target + (level - target) * qn
+        states = c[:, None] + (level - c)[:, None] * self.q_read[0][move]
+        new = c + (level - c) * self.q_move[0][move]
+        if isinstance(m, Co2Sensor):
+            r = sb.co2_read(states, z, m.noise_ppm, m.background_ppm, m.resolution_ppm)
+            return r.mean(axis=1) - m.background_ppm, new
+        return sb.pid_read(states, z, m.noise_ppm).mean(axis=1), new
+
+
+class GridSensors:
+    """The robot sensors of ``B`` grid environments (module docstring).
+
+    ``kinds (M,)``: the gas sensor kind of each map; ``move_s (2,)``: the durations (s) of an
+    orthogonal and a diagonal move; ``window_s``: the final-approach window (s) a cell's reading
+    averages over; ``rng``: the noise generator."""
+
+    def __init__(
+        self,
+        kinds: list[str],
+        num_envs: int,
+        move_s: tuple[float, float],
+        window_s: float,
+        rng: np.random.Generator,
+    ) -> None:
+        self.rng = rng
+        durations = np.asarray(move_s, dtype=np.float64)
+        names = sorted(set(kinds))
+        self.kinds = [_GasKind(k, durations, window_s) for k in names]
+        self.map_kind = np.array([names.index(k) for k in kinds], dtype=np.int64)
+        self.anemometer = Anemometer()
+        self.k_wind = min(
+            _samples(float(d), self.anemometer.rate_hz, window_s)[1] for d in durations
+        )
+        #: the gas sensor state of each environment (ppm, or RS/R0 for a MOX).
+        self.level = np.zeros(int(num_envs))
+
+    def sense(
+        self,
+        idx: np.ndarray,
+        map_id: np.ndarray,
+        c: np.ndarray,
+        w: np.ndarray,
+        move: np.ndarray | None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Readings ``(gas ppm above background (n,), wind (n, 2) m/s)`` of envs ``idx`` on maps
+        ``map_id`` after a move (``move (n,)``: 0 orthogonal, 1 diagonal; None: the episode
+        start) towards the true cell values ``c (n,)`` ppm and ``w (n, 2)`` m/s."""
+        c = np.asarray(c, dtype=np.float64)
+        gas = np.empty(len(idx))
+        mv = np.zeros(len(idx), dtype=np.int64) if move is None else move
+        groups = (
+            [(self.kinds[0], slice(None))]
+            if len(self.kinds) == 1
+            else [(g, self.map_kind[map_id] == i) for i, g in enumerate(self.kinds)]
+        )
+        for g, sel in groups:
+            cs = c[sel]
+            level = g.initial(cs) if move is None else self.level[idx[sel]]
+            gas[sel], self.level[idx[sel]] = g.sense(level, cs, mv[sel], self.rng)
+        return gas, self._wind(np.asarray(w, dtype=np.float32))
+
+    def _wind(self, w: np.ndarray) -> np.ndarray:
+        """The wind reading ``(n, 2)``: the vector mean of the anemometer's samples over the
+        window (float32: the precision of the observation channels)."""
+        an = self.anemometer
+        z = self.rng.standard_normal((len(w), self.k_wind, 2), dtype=np.float32)
+        speed, direction = sb.anemometer_read(
+            w[:, None, :], z, an.noise_speed, an.noise_direction, wrap=False
+        )
+        out = np.empty((len(w), 2), dtype=np.float32)
+        np.mean(speed * np.cos(direction), axis=1, out=out[:, 0])
+        np.mean(speed * np.sin(direction), axis=1, out=out[:, 1])
+        return out
+
+
+@functools.lru_cache(maxsize=32)
+def detection_threshold(
+    kind: str,
+    move_s: tuple[float, float] = (2.5, 2.5 * math.sqrt(2)),
+    window_s: float = 0.75,
+    k: float = THRESHOLD_K,
+    cells: int = 20000,
+) -> float:
+    """The plume detection threshold (ppm above background) of a gas sensor kind: the mean plus
+    ``k`` standard deviations of its per-cell reading in clean air, estimated from ``cells``
+    simulated readings (fixed seed: the same threshold every call)."""
+    sensors = GridSensors([kind], cells, move_s, window_s, np.random.default_rng(0))
+    idx = np.arange(cells)
+    zero, still = np.zeros(cells), np.zeros((cells, 2))
+    first, _ = sensors.sense(idx, np.zeros(cells, dtype=np.int64), zero, still, None)
+    moved, _ = sensors.sense(idx, np.zeros(cells, dtype=np.int64), zero, still, idx % 2)
+    readings = np.concatenate([first, moved])
+    return float(readings.mean() + k * readings.std())
+
+
+def sensing_summary(kind: str) -> dict[str, Any]:
+    """The noise figures of a gas sensor kind as the docs list them: per-sample σ, samples per
+    cell reading and the detection threshold (ppm)."""
+    m = gas_model(kind)
+    sigma = getattr(m, "noise_ppm", None)
+    return {
+        "sensor": kind,
+        "rate_hz": m.rate_hz,
+        "sample_sigma": sigma if sigma is not None else getattr(m, "noise_rel", None),
+        "threshold_ppm": detection_threshold(kind),
+    }
