@@ -19,6 +19,29 @@ POLICY_HELP = (
     "surge-spiral | infotaxis | random | dqn-blind[:CKPT] | coverage"
 )
 SCENARIO_HELP = "shipped scenario names, field/scenario files, or synthetic:empty|boxes"
+#: the ``--sensing`` modes (``quadgsl.search.sensing.SENSING_MODES``, literal: no import here).
+SENSING_CHOICES = ("ideal", "robot")
+
+
+def sensing_mode(text: str) -> str:
+    """A ``--sensing`` value (``ideal | robot``); anything else is refused."""
+    if text not in SENSING_CHOICES:
+        raise argparse.ArgumentTypeError(
+            f"unknown sensing mode {text!r}; expected {' | '.join(SENSING_CHOICES)}"
+        )
+    return text
+
+
+def add_sensing(p: argparse.ArgumentParser, default: str | None) -> None:
+    """The ``--sensing ideal|robot`` option of the grid-environment commands."""
+    text = (
+        "robot (default): the robot's sensors at e-nose height with noise and dynamics; ideal: "
+        "the noise-free cell value at the source height"
+        if default
+        else "robot | ideal; default: the sensing mode the policies' checkpoints were trained "
+        "with, robot when none has a checkpoint (a policy trained with another mode is refused)"
+    )
+    p.add_argument("--sensing", type=sensing_mode, default=default, metavar="MODE", help=text)
 
 
 def _add_train(sub: argparse._SubParsersAction) -> None:
@@ -74,6 +97,7 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--dilate", type=A.non_negative_float, default=0.0, help="obstacle dilation radius (m)"
     )
+    add_sensing(p, "robot")
     p.set_defaults(func=cmd_train)
 
 
@@ -101,6 +125,7 @@ def _add_eval(sub: argparse._SubParsersAction) -> None:
         help="folder for results.csv/.md (one row per policy), trials.csv (one row per trial), "
         "overhead box plot and trajectory plots",
     )
+    add_sensing(e, None)
     e.set_defaults(func=cmd_eval)
 
 
@@ -129,16 +154,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     _add_export(sub)
 
 
-def _load_all(specs: list[str], dilate: float) -> list[Any]:
+def _load_all(specs: list[str], dilate: float, sensing: str) -> list[Any]:
+    """The grid maps of ``specs``, sampled at the height of the sensing mode."""
     # numpy and the field loader: imported when a command runs
     from quadgsl.search.maps import load_maps
+    from quadgsl.search.sensing import sensing_height
 
-    return [load_maps(s, dilate_radius=dilate) for s in specs]
+    z = sensing_height(sensing)
+    return [load_maps(s, dilate_radius=dilate, z=z) for s in specs]
 
 
 def cmd_train(args: argparse.Namespace) -> int:
     # torch: imported when the command runs
     from quadgsl.search.dqn import DQNConfig, train
+    from quadgsl.search.env import EnvConfig
     from quadgsl.search.obs import ObsConfig
     from quadgsl.search.run_folder import check_run_folder, check_settings
 
@@ -160,13 +189,14 @@ def cmd_train(args: argparse.Namespace) -> int:
     check_settings(cfg, ObsConfig().window)
     for spec in [*args.scenarios, *args.eval_scenarios]:
         A.check_scenario_file(spec, "--scenarios")
-    train_maps = _load_all(args.scenarios, args.dilate)
-    eval_maps = _load_all(args.eval_scenarios, args.dilate)
+    train_maps = _load_all(args.scenarios, args.dilate, args.sensing)
+    eval_maps = _load_all(args.eval_scenarios, args.dilate, args.sensing)
     res = train(
         train_maps,
         eval_maps,
         args.out,
         cfg,
+        EnvConfig(sensing=args.sensing),
         resume=args.resume,
         progress=not args.no_progress,
         stop_after=args.stop_after,
@@ -189,9 +219,11 @@ def cmd_train(args: argparse.Namespace) -> int:
 
 def cmd_eval(args: argparse.Namespace) -> int:
     # torch (the DQN policy) and matplotlib: imported when the command runs
+    from quadgsl.search.env import EnvConfig
     from quadgsl.search.eval_trials import write_trials_csv
     from quadgsl.search.evaluate import evaluate_policy
     from quadgsl.search.policies import make_batch_policy
+    from quadgsl.search.sensing import resolve_sensing
 
     A.check_output(args.out, "--out", "dir")
     A.check_budget(
@@ -201,20 +233,23 @@ def cmd_eval(args: argparse.Namespace) -> int:
         "run fewer trials",
     )
     policies = [make_batch_policy(s, seed=args.seed, safe=not args.unsafe) for s in args.policy]
+    sensing = resolve_sensing(args.sensing, dict(zip(args.policy, policies)))
     for spec in args.scenarios:
         A.check_scenario_file(spec, "--scenarios", file_name=args.out is not None)
-    maps = _load_all(args.scenarios, args.dilate)
+    maps = _load_all(args.scenarios, args.dilate, sensing)
     if args.out:
         for m in maps:
             A.check_file_name(m.name, "scenario")
     summaries, all_trials = [], {}
     for spec, pol in zip(args.policy, policies):
         t0 = time.perf_counter()
+        env_cfg = dataclasses.replace(getattr(pol, "env_cfg", None) or EnvConfig(), sensing=sensing)
         s, trials = evaluate_policy(
             pol,
             maps,
             args.trials,
             seed=args.seed,
+            env_cfg=env_cfg,
             progress=not args.no_progress,
             record=args.out is not None,
             return_trials=True,

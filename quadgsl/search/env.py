@@ -25,6 +25,7 @@ window out of its planes (one fancy-indexing gather).
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -108,6 +109,20 @@ class EnvConfig(DictRoundTrip):
         """A stored config (checkpoint, ONNX metadata); one stored without a ``sensing`` entry
         was made with ``ideal`` sensing."""
         return super().from_dict({"sensing": "ideal", **d})
+
+
+def _child(rng: np.random.Generator) -> np.random.Generator:
+    """An independent generator derived from ``rng`` (spawned; drawn from it when it has no seed
+    sequence)."""
+    try:
+        return rng.spawn(1)[0]
+    except (TypeError, ValueError):
+        return np.random.default_rng(int(rng.integers(2**63)))
+
+
+def _json_bytes(value: Any) -> np.ndarray:
+    """``value`` as JSON in a uint8 array (a generator state among the state arrays)."""
+    return np.frombuffer(json.dumps(value).encode(), dtype=np.uint8).copy()
 
 
 class MapStack:
@@ -225,7 +240,20 @@ class GridEnv:
         if config.sensing == "robot":
             kinds = [gas_sensor_kind(m.gas, config.gas_sensor) for m in self.stack.maps]
             move_s = (float(self.move_dt[0]), float(self.move_dt[1]))
-            self.sensors = GridSensors(kinds, B, move_s, config.reading_s, rng.spawn(1)[0])
+            self.sensors = GridSensors(kinds, B, move_s, config.reading_s, _child(rng))
+
+    @property
+    def rng(self) -> np.random.Generator:
+        """The generator of new episodes; setting it also re-seeds the sensor noise (a child
+        generator of it)."""
+        return self._rng
+
+    @rng.setter
+    def rng(self, value: np.random.Generator) -> None:
+        self._rng = value
+        sensors = getattr(self, "sensors", None)
+        if sensors is not None:
+            sensors.rng = _child(value)
 
     # ----------------------------------------------------------------------------- state I/O
     STATE_KEYS = (
@@ -247,10 +275,12 @@ class GridEnv:
 
     def get_state(self) -> dict[str, np.ndarray]:
         """All per-env arrays (copies), for checkpoints (robot sensing: with the sensor
-        states as ``sensor_level``)."""
+        states as ``sensor_level`` and their noise generator's state as ``sensor_rng``, JSON
+        bytes)."""
         out = {k: getattr(self, k).copy() for k in self.STATE_KEYS}
         if self.sensors is not None:
             out["sensor_level"] = self.sensors.level.copy()
+            out["sensor_rng"] = _json_bytes(self.sensors.rng.bit_generator.state)
         return out
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
@@ -258,6 +288,8 @@ class GridEnv:
             getattr(self, k)[...] = np.asarray(state[k])
         if self.sensors is not None and "sensor_level" in state:
             self.sensors.level[...] = np.asarray(state["sensor_level"])
+            raw = np.asarray(state["sensor_rng"], dtype=np.uint8).tobytes()
+            self.sensors.rng.bit_generator.state = json.loads(raw.decode())
 
     # ----------------------------------------------------------------------------- geometry
     def _to_transformed(self, cells: np.ndarray, tf: np.ndarray) -> np.ndarray:

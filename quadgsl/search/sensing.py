@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -237,3 +238,39 @@ def sensing_summary(kind: str) -> dict[str, Any]:
         "sample_sigma": sigma if sigma is not None else getattr(m, "noise_rel", None),
         "threshold_ppm": detection_threshold(kind),
     }
+
+
+def policy_sensing(policy: Any) -> str | None:
+    """The sensing mode a policy was trained with (its checkpoint's ``EnvConfig.sensing``; a
+    checkpoint stored without one is ``ideal``), None for a policy without a checkpoint."""
+    cfg = getattr(policy, "env_cfg", None)
+    mode = getattr(cfg, "sensing", None)
+    return None if mode is None else str(mode)
+
+
+def resolve_sensing(asked: str | None, policies: Mapping[str, Any]) -> str:
+    """The one sensing mode of a run of ``policies`` (spec → batched policy).
+
+    ``asked`` (``--sensing``) must be a sensing mode and match every checkpoint's; without it the
+    run takes the checkpoints' common mode, or ``robot`` when no policy has a checkpoint. A policy
+    trained with another mode than asked, or checkpoints of different modes, raise one
+    QuadgslError."""
+    if asked is not None:
+        check_sensing(asked, "sensing mode")
+    trained = {s: m for s, p in policies.items() if (m := policy_sensing(p)) is not None}
+    if asked is not None:
+        bad = {s: m for s, m in trained.items() if m != asked}
+        if bad:
+            spec, mode = next(iter(bad.items()))
+            raise QuadgslError(
+                f"policy {spec!r} was trained with {mode} sensing, asked --sensing {asked}: pass "
+                f"--sensing {mode} or a policy trained with {asked} sensing"
+            )
+        return asked
+    modes = sorted(set(trained.values()))
+    if len(modes) > 1:
+        listed = ", ".join(f"{s}: {m}" for s, m in trained.items())
+        raise QuadgslError(
+            f"the policies were trained with different sensing modes ({listed}); pass --sensing"
+        )
+    return modes[0] if modes else "robot"

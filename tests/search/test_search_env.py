@@ -38,7 +38,8 @@ def test_dihedral_group_maps_cells_and_headings_consistently():
 
 @pytest.mark.parametrize("k", range(8))
 def test_transformed_env_measures_transformed_field_and_plume_points_downwind(boxes, k):
-    env = GridEnv([boxes], 1, np.random.default_rng(0), transforms=False, autoreset=False)
+    ideal = EnvConfig(sensing="ideal")  # the exact cell values: ideal sensing
+    env = GridEnv([boxes], 1, np.random.default_rng(0), ideal, transforms=False, autoreset=False)
     src = boxes.source_cell
     starts = boxes.free_starts()
     env.reset_envs([0], [0], [k], starts[:1], [boxes.times[0]])
