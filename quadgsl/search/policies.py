@@ -51,6 +51,7 @@ from quadgsl.search.policy_specs import (
     policy_obs_config,
     python_policy_factory,
 )
+from quadgsl.search.sensing import env_sensor_kind, sensed_params
 
 __all__ = [
     "DEFAULT_CHECKPOINT",
@@ -215,9 +216,18 @@ class BaselineBatchPolicy:
         self.rng = np.random.default_rng(seed)
         self.agents: dict[int, GridBaseline] = {}
 
+    def params_for(self, env: GridEnv, b: int) -> BaselineParams:
+        """The constants of env ``b``'s agent: ``params``; with robot sensing, the detection
+        threshold and detection window of that env's sensor (:func:`sensing.sensed_params`)."""
+        kind = env_sensor_kind(env, b)
+        if kind is None:
+            return self.params
+        move_s = (float(env.move_dt[0]), float(env.move_dt[1]))
+        return sensed_params(self.params, kind, move_s, env.cfg.reading_s)
+
     def reset(self, env: GridEnv, idx: np.ndarray) -> None:
         for b in np.asarray(idx).tolist():
-            agent = make_grid_policy(self.name, self.params)
+            agent = make_grid_policy(self.name, self.params_for(env, b))
             occ = env.stack.occ_tf[env.map_id[b], env.tf[b]]
             agent.reset(occ, np.random.default_rng(self.rng.integers(2**63)), env.stack.cell)
             self.agents[b] = agent

@@ -31,6 +31,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Mapping
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -39,6 +40,7 @@ from quadgsl import QuadgslError
 from quadgsl.plume import sensor_batch as sb
 from quadgsl.plume.sensors import Anemometer, Co2Sensor, MoxSensor, PidSensor, gas_sensor_for
 from quadgsl.robot.params import DEFAULT_PARAMS, RobotParams
+from quadgsl.search.baselines import BaselineParams
 
 #: the sensing modes of ``EnvConfig.sensing``.
 SENSING_MODES = ("ideal", "robot")
@@ -274,3 +276,25 @@ def resolve_sensing(asked: str | None, policies: Mapping[str, Any]) -> str:
             f"the policies were trained with different sensing modes ({listed}); pass --sensing"
         )
     return modes[0] if modes else "robot"
+
+
+def sensed_params(
+    params: BaselineParams, kind: str, move_s: tuple[float, float], window_s: float
+) -> BaselineParams:
+    """Baseline constants for robot sensing with a gas sensor kind: the plume detection
+    threshold from the sensor model (:func:`detection_threshold`, replacing the fixed
+    ``params.threshold``) and infotaxis's detection window = the orthogonal move time."""
+    return replace(
+        params,
+        threshold=detection_threshold(kind, move_s, window_s),
+        sample_s=float(move_s[0]),
+    )
+
+
+def env_sensor_kind(env: Any, b: int) -> str | None:
+    """The gas sensor kind of environment ``b`` of a GridEnv (None: ideal sensing)."""
+    sensors = getattr(env, "sensors", None)
+    if sensors is None:
+        return None
+    kind: str = sensors.kinds[int(sensors.map_kind[env.map_id[b]])].kind
+    return kind
