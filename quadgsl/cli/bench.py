@@ -7,6 +7,7 @@ import argparse
 from typing import Any
 
 from quadgsl.cli import args as A
+from quadgsl.cli.search import add_sensing
 from quadgsl.io import print_json
 
 #: the ``--policy`` grammar of the benchmark (the ``run``/``eval`` specs and the references).
@@ -16,18 +17,6 @@ BENCH_POLICY_HELP = (
 )
 #: the policies run by default (``quadgsl.experiments.bench_search.DEFAULT_POLICIES``).
 DEFAULT_POLICIES = ["dqn", "dqn-blind", "coverage", "infotaxis", "surge-cast", "gradient", "random"]
-#: ``--sensing`` values (``quadgsl.experiments.bench_search.SENSING_MODES``).
-SENSING = ("ideal",)
-
-
-def sensing_mode(text: str) -> str:
-    """A ``--sensing`` value; ``robot`` and anything else are refused."""
-    if text not in SENSING:
-        raise argparse.ArgumentTypeError(
-            f"unknown sensing mode {text!r}; expected {' | '.join(SENSING)} "
-            "(the robot sensor model is not available yet)"
-        )
-    return text
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -48,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--scenarios", nargs="+", metavar="NAME_OR_PATH", help="scenarios with random starts"
     )
     A.add_list(p, "--policy", "SPEC", f"{BENCH_POLICY_HELP} (several)", default=DEFAULT_POLICIES)
-    p.add_argument("--sensing", type=sensing_mode, default="ideal", help="ideal (default)")
+    add_sensing(p, None)
     p.add_argument(
         "--seeds", type=A.seed_list, default=None, help="override the suite's seeds (0-4, 0,3,7)"
     )

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from quadgsl import QuadgslError
 from quadgsl.cli import args as A
+from quadgsl.cli.search import add_sensing
 from quadgsl.io import print_json
 
 #: The campaign's table and summary inside its ``--out`` folder.
@@ -294,6 +295,7 @@ def _add_campaign(subparsers: argparse._SubParsersAction) -> None:
         help="keep the episodes already in DIR's table and run only the missing ones",
     )
     A.add_config_options(p, "a mission setting: mission.max_steps=N or mission.rough_default=true")
+    add_sensing(p, None)
     p.set_defaults(func=cmd_campaign)
 
 
@@ -326,6 +328,20 @@ def _campaign_mission(args: argparse.Namespace) -> tuple[int | None, bool]:
     return max_steps, cfg.rough_default
 
 
+def _campaign_sensing(args: argparse.Namespace) -> str:
+    """The grid episodes' sensing mode: ``--sensing``, checked against the policies' checkpoints
+    (``quadgsl.search.sensing.resolve_sensing``; e2e missions sense with the robot's sensors)."""
+    if "grid" not in args.mode:
+        return args.sensing or "robot"
+    # the policies (torch for a DQN): only when the command runs
+    from quadgsl.search.policies import make_batch_policy
+    from quadgsl.search.sensing import resolve_sensing
+
+    return resolve_sensing(
+        args.sensing, {s: make_batch_policy(s) for s in dict.fromkeys(args.policy)}
+    )
+
+
 def cmd_campaign(args: argparse.Namespace) -> int:
     # the campaign engine, mujoco and torch: imported when the command runs
     from quadgsl.experiments.campaign import (
@@ -348,6 +364,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         args.mode,
         max_steps,
         rough,
+        _campaign_sensing(args),
     )
     A.check_budget(len(tasks), A.MAX_TASKS, "campaign episodes", "use fewer seeds or starts")
     validate_tasks(tasks)

@@ -95,7 +95,7 @@ def grid_setup(
     if int(max_steps) < 1:
         raise QuadgslError(f"max_steps: must be ≥ 1, got {max_steps}")
     obs = ObsConfig(window=int(window), dtype=obs_dtype)
-    cfg = replace(EnvConfig(), max_steps=int(max_steps))
+    cfg = replace(EnvConfig(), max_steps=int(max_steps), sensing=sensing)
     return GridSetup(resolve_scenarios(scenarios), cfg, obs, bool(transforms))
 
 

@@ -40,6 +40,7 @@ from quadgsl.search.evaluate import Trial, run_trials
 from quadgsl.search.maps import GridMaps, load_maps
 from quadgsl.search.obs import ObsConfig
 from quadgsl.search.policies import BatchPolicyType, make_batch_policy
+from quadgsl.search.sensing import check_sensing, resolve_sensing, sensing_height
 
 #: the decision budgets the benchmark reports success at; the largest is the episode limit.
 BUDGETS: tuple[int, ...] = (50, 100, 150, 300, 450)
@@ -54,8 +55,6 @@ DEFAULT_POLICIES: tuple[str, ...] = (
     "gradient",
     "random",
 )
-#: sensing modes; ``robot`` (the body's sensor model) is not available yet.
-SENSING_MODES: tuple[str, ...] = ("ideal",)
 #: the keys a suite TOML file may hold.
 SUITE_KEYS = ("name", "scenarios", "starts", "seeds", "trials")
 
@@ -300,22 +299,26 @@ def resolve_policies(specs: Sequence[str], seed: int = 0) -> dict[str, BatchPoli
 def run_bench(
     suite: BenchSuite,
     specs: Sequence[str],
-    sensing: str = "ideal",
+    sensing: str | None = None,
     progress: bool = False,
-    load: Callable[[str], GridMaps] = load_maps,
+    load: Callable[..., GridMaps] = load_maps,
 ) -> BenchRun:
-    """Check everything, then run every policy on the suite's plan (module docstring)."""
-    if sensing not in SENSING_MODES:
-        modes = " | ".join(SENSING_MODES)
-        raise QuadgslError(f"unknown sensing mode {sensing!r}; expected {modes}")
+    """Check everything, then run every policy on the suite's plan (module docstring) with one
+    sensing mode (``sensing``, or the policies' own: :func:`quadgsl.search.sensing.resolve_sensing`;
+    maps sampled at its height)."""
+    if sensing is not None:
+        check_sensing(sensing, "sensing mode")
     check_suite(suite)
     policies = resolve_policies(specs, seed=suite.seeds[0])
-    maps = [load(s) for s in suite.scenarios]
+    mode = resolve_sensing(sensing, policies)
+    z = sensing_height(mode)
+    maps = [load(s) if z is None else load(s, z=z) for s in suite.scenarios]
     plan = plan_bench(suite, maps)
     trials = [p.trial for p in plan]
-    run = BenchRun(suite, sensing, plan, maps[0].cell)
+    run = BenchRun(suite, mode, plan, maps[0].cell)
     for spec, pol in policies.items():
-        env_cfg = replace(getattr(pol, "env_cfg", None) or EnvConfig(), max_steps=MAX_BUDGET)
+        base = getattr(pol, "env_cfg", None) or EnvConfig()
+        env_cfg = replace(base, max_steps=MAX_BUDGET, sensing=mode)
         obs_cfg = getattr(pol, "obs_cfg", None) or ObsConfig()
         t0 = time.perf_counter()
         run.trials[spec] = run_trials(pol, maps, trials, env_cfg, obs_cfg, progress=progress)

@@ -178,8 +178,10 @@ def make_tasks(
     modes: Sequence[str] = ("e2e",),
     max_steps: int | None = None,
     rough: bool = False,
+    sensing: str = "robot",
 ) -> list[EpisodeTask]:
-    """Every combination, modes innermost (so paired e2e/grid episodes sit next to each other)."""
+    """Every combination, modes innermost (so paired e2e/grid episodes sit next to each other);
+    ``sensing``: the grid episodes' sensing mode."""
     for m in modes:
         if m not in MODES:
             raise QuadgslError(f"--mode {m!r}: choose from {', '.join(MODES)}")
@@ -189,7 +191,9 @@ def make_tasks(
             for pol in policies:
                 for seed in seeds:
                     for m in modes:
-                        tasks.append(EpisodeTask(m, sc, pol, st, int(seed), max_steps, rough))
+                        tasks.append(
+                            EpisodeTask(m, sc, pol, st, int(seed), max_steps, rough, sensing)
+                        )
     return tasks
 
 

@@ -14,12 +14,15 @@ from __future__ import annotations
 
 import dataclasses
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from quadgsl.search.env import EnvConfig, GridEnv
+from quadgsl.search.maps import GridMaps
 from quadgsl.search.obs import ObsConfig
+from quadgsl.search.sensing import env_sensor_kind, sensed_params, sensing_height
 from quadgsl.sim.mission import (
     MissionConfig,
     MissionSetup,
@@ -53,6 +56,9 @@ class EpisodeTask:
     max_steps: int | None = None
     #: impose rough ground on scenarios without a ``[terrain]`` table (MissionConfig.rough_default)
     rough: bool = False
+    #: the grid episodes' sensing (``EnvConfig.sensing``); an e2e mission always senses with the
+    #: robot's sensors.
+    sensing: str = "robot"
 
 
 def run_episode(task: EpisodeTask) -> dict[str, Any]:
@@ -64,7 +70,7 @@ def run_episode(task: EpisodeTask) -> dict[str, Any]:
     if task.mode == "e2e":
         m = run_mission(setup, seed=task.seed).metrics()
     else:
-        m = run_grid_episode(setup, seed=task.seed)
+        m = run_grid_episode(setup, seed=task.seed, sensing=task.sensing)
     row = {k: m.get(k) for k in COLUMNS}
     row.update(
         mode=task.mode,
@@ -77,26 +83,28 @@ def run_episode(task: EpisodeTask) -> dict[str, Any]:
     return row
 
 
-def run_grid_episode(setup: MissionSetup, seed: int = 0) -> dict[str, Any]:
+def run_grid_episode(setup: MissionSetup, seed: int = 0, sensing: str = "robot") -> dict[str, Any]:
     """The grid-environment episode matching a mission setup: same occupancy, start cell, launch
-    field time and policy (no dihedral transform). Returns the metrics a mission reports (the
-    walked path = the grid path; no falls)."""
+    field time and policy (no dihedral transform), sensing ``ideal`` or ``robot`` (the field at
+    e-nose height; a baseline then takes the sensor's detection threshold). Returns the metrics a
+    mission reports (the walked path = the grid path; no falls)."""
     wall0 = time.perf_counter()
     rng = np.random.default_rng(seed)
     _, policy_rng = rng.spawn(2)
     cfg = setup.cfg
     obs_cfg = _obs_config_of(setup)
     env = GridEnv(
-        [setup.maps],
+        [_maps_at(setup, sensing_height(sensing))],
         1,
         np.random.default_rng(seed),
-        EnvConfig(speed=cfg.speed, max_steps=cfg.max_steps),
+        EnvConfig(speed=cfg.speed, max_steps=cfg.max_steps, sensing=sensing),
         obs_cfg,
         transforms=False,
         autoreset=False,
     )
     env.reset_envs([0], [0], [0], np.array([setup.start_cell]), [cfg.launch_offset_s])
     reset_policy(setup.policy, policy_rng, setup)
+    restore = _use_sensed_params(setup, env)
     reason, steps, grid_len = "", 0, 0.0
     collision = False
     if is_success_cell(setup.start_cell, setup.source_cell):
@@ -116,6 +124,7 @@ def run_grid_episode(setup: MissionSetup, seed: int = 0) -> dict[str, Any]:
                 reason = "success"
             elif trunc[0]:
                 reason = "max_steps"
+    restore()
     shortest = setup.shortest_m
     ov = grid_len / shortest if shortest > 0 else None
     end = env.pos[0]
@@ -135,6 +144,33 @@ def run_grid_episode(setup: MissionSetup, seed: int = 0) -> dict[str, Any]:
         overhead_rate=ov,
         overhead_rate_grid=ov,
         final_distance_m=final,
+    )
+
+
+def _use_sensed_params(setup: MissionSetup, env: GridEnv) -> Callable[[], None]:
+    """Give a baseline policy the detection threshold of the env's sensor (robot sensing);
+    returns the function that puts its own constants back."""
+    kind = env_sensor_kind(env, 0)
+    params = getattr(setup.policy, "baseline_params", None)
+    if kind is None or params is None:
+        return lambda: None
+    move_s = (float(env.move_dt[0]), float(env.move_dt[1]))
+    policy: Any = setup.policy
+    policy.baseline_params = sensed_params(params, kind, move_s, env.cfg.reading_s)
+
+    def restore() -> None:
+        policy.baseline_params = params
+
+    return restore
+
+
+def _maps_at(setup: MissionSetup, z: float | None) -> GridMaps:
+    """The setup's grid maps, with the field resampled at height ``z`` m when given."""
+    if z is None:
+        return setup.maps
+    at = GridMaps.from_field(setup.field, cell=setup.maps.cell, z=z)
+    return dataclasses.replace(
+        setup.maps, concentration=at.concentration, wind=at.wind, times=at.times, z=at.z
     )
 
 

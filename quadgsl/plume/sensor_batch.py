@@ -45,7 +45,9 @@ def pid_update(level: ArrayLike, c: ArrayLike, dt: ArrayLike, tau: float) -> np.
 
 def pid_read(level: ArrayLike, z: ArrayLike, noise_ppm: float) -> np.ndarray:
     """PID reading (ppm, never negative) of state ``level`` with standard normal draws ``z``."""
-    out: np.ndarray = np.maximum(0.0, np.asarray(level, dtype=np.float64) + noise_ppm * z)
+    out: np.ndarray = np.maximum(
+        0.0, np.asarray(level, dtype=np.float64) + noise_ppm * np.asarray(z)
+    )
     return out
 
 

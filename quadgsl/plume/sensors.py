@@ -208,7 +208,8 @@ class Co2Sensor:
             dt = self.clock.advance(t)
             c = float(field.concentration(_point(position), t)[0])
             fresh = self._level is None
-            level = float(sb.co2_update(0.0 if fresh else self._level, fresh, c, dt, self.tau))
+            prev = 0.0 if self._level is None else self._level
+            level = float(sb.co2_update(prev, fresh, c, dt, self.tau))
             self._level = level
             z = float(self.rng.standard_normal())
             self._reading = float(

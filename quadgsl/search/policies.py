@@ -337,6 +337,17 @@ class RobotPolicy:
             self.builder = ObservationBuilder(self.occupancy, self.cell, cfg)
             self.policy.reset(policy_info(self.occupancy, self.cell, rng, cfg))
 
+    @property
+    def baseline_params(self) -> BaselineParams | None:
+        """A baseline's constants (None for a window policy); settable, e.g. to the detection
+        threshold of the sensor it reads (:func:`quadgsl.search.sensing.sensed_params`)."""
+        return None if self._baseline is None else self._baseline.p
+
+    @baseline_params.setter
+    def baseline_params(self, params: BaselineParams) -> None:
+        if self._baseline is not None:
+            self._baseline.p = params
+
     def _cell(self, position: Position) -> tuple[int, int]:
         ny, nx = self.occupancy.shape
         ix = int(np.clip(np.floor(position[0] / self.cell), 0, nx - 1))

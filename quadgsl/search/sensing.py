@@ -82,7 +82,8 @@ def gas_sensor_kind(gas: str, choice: str = "auto") -> str:
 
 def gas_model(kind: str) -> GasModel:
     """The sensor object holding the parameters of a gas sensor kind (its defaults)."""
-    return {"pid": PidSensor, "co2": Co2Sensor, "mox": MoxSensor}[kind]()
+    models: dict[str, type[GasModel]] = {"pid": PidSensor, "co2": Co2Sensor, "mox": MoxSensor}
+    return models[kind]()
 
 
 def _samples(duration: float, rate: float, window: float) -> tuple[int, int]:

@@ -162,7 +162,7 @@ def test_cli_writes_the_report(tmp_path: Path, capsys: pytest.CaptureFixture[str
         (["--scenarios", "nosuch_scenario"], "nosuch_scenario"),
         (["--scenarios", "synthetic:empty", "--policy", "levy"], "unknown policy"),
         (["--scenarios", "synthetic:empty", "--policy", "dqn-blind:/no/such.pt"], "does not exist"),
-        (["--scenarios", "synthetic:empty", "--sensing", "robot"], "sensing"),
+        (["--scenarios", "synthetic:empty", "--sensing", "noisy"], "sensing"),
     ],
 )
 def test_bad_input_fails_before_any_work(
