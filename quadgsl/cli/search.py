@@ -196,7 +196,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         eval_maps,
         args.out,
         cfg,
-        EnvConfig(sensing=args.sensing),
+        env_cfg=EnvConfig(sensing=args.sensing),
         resume=args.resume,
         progress=not args.no_progress,
         stop_after=args.stop_after,

@@ -39,7 +39,8 @@ from quadgsl.search.obs import (
     ObsConfig,
 )
 
-_ENV = EnvConfig()
+#: the single environment senses ideally (its scalar step reads the cell's field value).
+_ENV = EnvConfig(sensing="ideal")
 _OBS = ObsConfig()
 
 
@@ -87,6 +88,11 @@ class GasSearchEnv(gym.Env[np.ndarray, np.int64]):
                 f"render_mode: {render_mode!r} is not one of {self.metadata['render_modes']}"
             )
         cfg, oc = config, obs_config
+        if cfg.sensing != "ideal":
+            raise QuadgslError(
+                f"GasSearchEnv: sensing {cfg.sensing!r} is not supported (its scalar step senses "
+                "ideally); use quadgsl.search.env.GridEnv with num_envs=1 for robot sensing"
+            )
         self.render_mode = render_mode
         self.observation_space = observation_space(oc)
         self.action_space = gym.spaces.Discrete(N_ACTIONS)

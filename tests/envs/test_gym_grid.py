@@ -64,12 +64,13 @@ def test_single_env_plays_the_batched_env_episode_bit_for_bit(
     boxes: GridMaps, empty: GridMaps, dtype: str
 ) -> None:
     env = GasSearchGridEnv([boxes, empty], obs_dtype=dtype, max_steps=60, window=15)
-    cfg, oc = EnvConfig(max_steps=60), ObsConfig(window=15, dtype=dtype)
+    # the Gymnasium grid env senses ideally (its sensing kwarg's only value)
+    cfg, oc = EnvConfig(max_steps=60, sensing="ideal"), ObsConfig(window=15, dtype=dtype)
     play_against_batched(env, [boxes, empty], cfg, oc, range(12))
 
 
 def test_single_env_with_scaled_channels_equals_the_batched_env(boxes: GridMaps) -> None:
-    cfg = EnvConfig(max_steps=80, speed=0.3)
+    cfg = EnvConfig(max_steps=80, speed=0.3, sensing="ideal")  # the single env senses ideally
     oc = ObsConfig(window=13, wind_scale=0.3, conc_scale=2.5, visit_cap=4)
     play_against_batched(GasSearchEnv([boxes], cfg, oc), [boxes], cfg, oc, range(6))
 

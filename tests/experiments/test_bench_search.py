@@ -97,12 +97,12 @@ def test_random_starts_plan_the_trials_of_quadgsl_eval() -> None:
 def test_named_starts(tiny_scenario: Path, tiny_field: Path) -> None:
     spec = str(tiny_scenario)
     suite = BenchSuite("tiny", (spec,), {spec: "named"}, trials=3)
-    run = run_bench(suite, ["coverage"], load=lambda _s: load_maps(str(tiny_field)))
+    run = run_bench(suite, ["coverage"], load=lambda _s, **_kw: load_maps(str(tiny_field)))
     assert [p.start_label for p in run.plan] == ["a", "a", "a"]
     assert run.plan[0].trial.start == (4, 2)  # (1.25, 2.25) m on the 0.5 m grid
     bad = BenchSuite("tiny", (spec,), {spec: ("nosuch",)}, trials=1)
     with pytest.raises(QuadgslError, match="no start named"):
-        run_bench(bad, ["coverage"], load=lambda _s: load_maps(str(tiny_field)))
+        run_bench(bad, ["coverage"], load=lambda _s, **_kw: load_maps(str(tiny_field)))
 
 
 @pytest.mark.slow  # three runs of two policies
