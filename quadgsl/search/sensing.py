@@ -90,7 +90,7 @@ def _samples(duration: float, rate: float, window: float) -> tuple[int, int]:
     """``(n, k)``: measurements during ``duration`` s at ``rate`` Hz and the last ``k`` of them
     that fall in the final ``window`` s."""
     n = max(1, int(math.floor(duration * rate + 1e-9)))
-    return n, min(n, max(1, int(round(window * rate))))
+    return n, min(n, max(1, int(math.floor(window * rate + 0.5 + 1e-9))))
 
 
 class _GasKind:
@@ -125,7 +125,7 @@ class _GasKind:
         """``(reading ppm above background (n,), new state (n,))`` after a move of kind ``move``
         (0 orthogonal, 1 diagonal) towards true concentration ``c (n,)`` from state ``level``."""
         m = self.model
-        z = rng.standard_normal((len(c), self.k), dtype=np.float32)
+        z = rng.standard_normal((len(c), self.k))
         if isinstance(m, MoxSensor):
             mm = m.model
             target = sb.mox_steady_ratio(c, mm.a, mm.b, mm.clean_air_ratio)
