@@ -1,12 +1,13 @@
 """Grid-environment throughput: batched env steps/s state-only (no observation windows), with the
-windows in the default dtype (float16) and, as a same-run reference, with float32 windows, beside
-the Gymnasium single-env wrapper's steps/s, all measured in the same run (with the 1-min load).
+windows in the default dtype (float16) and, as a same-run reference, with float32 windows, with
+``robot`` sensing (the robot's sensor models, maps at e-nose height) beside ``ideal``, and the
+Gymnasium single-env wrapper's steps/s, all measured in the same run (with the 1-min load).
 
     python benchmarks/bench_gridenv.py --scenario empty15 --envs 1024 --steps 200
 
-The three batched modes are interleaved over ``--repeats`` rounds and the best round of each is
+The five batched modes are interleaved over ``--repeats`` rounds and the best round of each is
 reported (the machine is shared, so the best round is the least disturbed one); the ratios
-with-windows / state-only are load-robust.
+with-windows / state-only and robot / ideal are load-robust.
 """
 
 from __future__ import annotations
@@ -35,18 +36,24 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
 
-    from quadgsl.search.env import GridEnv
+    from quadgsl.search.env import EnvConfig, GridEnv
     from quadgsl.search.gym_env import GasSearchEnv
     from quadgsl.search.maps import load_maps
     from quadgsl.search.obs import ObsConfig
+    from quadgsl.search.sensing import sensing_height
 
     maps = load_maps(args.scenario)
     rng = np.random.default_rng(args.seed)
+    at_nose = load_maps(args.scenario, z=sensing_height("robot"))
     envs = {
-        dt: GridEnv(
-            [maps], args.envs, np.random.default_rng(args.seed), obs_config=ObsConfig(dtype=dt)
+        (dt, sensing): GridEnv(
+            [at_nose if sensing == "robot" else maps],
+            args.envs,
+            np.random.default_rng(args.seed),
+            EnvConfig(sensing=sensing),
+            obs_config=ObsConfig(dtype=dt),
         )
-        for dt in ("float16", "float32")
+        for dt, sensing in (("float16", "ideal"), ("float32", "ideal"), ("float16", "robot"))
     }
     for env in envs.values():
         env.reset()
@@ -58,15 +65,17 @@ def main() -> None:
         return score.argmax(axis=1)
 
     modes = {
-        "batched_steps_per_s_no_obs": ("float16", False),
-        "batched_steps_per_s_with_obs": ("float16", True),
-        "batched_steps_per_s_with_obs_float32": ("float32", True),
+        "batched_steps_per_s_no_obs": ("float16", "ideal", False),
+        "batched_steps_per_s_with_obs": ("float16", "ideal", True),
+        "batched_steps_per_s_with_obs_float32": ("float32", "ideal", True),
+        "batched_steps_per_s_robot_no_obs": ("float16", "robot", False),
+        "batched_steps_per_s_robot_with_obs": ("float16", "robot", True),
     }
     best = dict.fromkeys(modes, 0.0)
     load0 = os.getloadavg()[0]
     for _ in range(args.repeats):
-        for key, (dt, observe) in modes.items():
-            env = envs[dt]
+        for key, (dt, sensing, observe) in modes.items():
+            env = envs[dt, sensing]
             acts = [valid_random(env) for _ in range(10)]
             t = time.perf_counter()
             for i in range(args.steps):
@@ -94,6 +103,12 @@ def main() -> None:
     )
     res["ratio_with_obs_float32_to_no_obs"] = (
         res["batched_steps_per_s_with_obs_float32"] / res["batched_steps_per_s_no_obs"]
+    )
+    res["ratio_robot_to_ideal_with_obs"] = (
+        res["batched_steps_per_s_robot_with_obs"] / res["batched_steps_per_s_with_obs"]
+    )
+    res["ratio_robot_to_ideal_no_obs"] = (
+        res["batched_steps_per_s_robot_no_obs"] / res["batched_steps_per_s_no_obs"]
     )
     res["ratio_batched_with_obs_to_gym"] = (
         res["batched_steps_per_s_with_obs"] / res["gym_steps_per_s"]
