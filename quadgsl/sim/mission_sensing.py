@@ -83,8 +83,11 @@ def gas_reading(
     """The gas sensor's reading at a site pose (``position (3,)`` m, ``rotation (3, 3)``) as the
     concentration *above background* (ppm) — the quantity the policies were trained on (an NDIR
     CO2 reading minus its ambient ``background_ppm``, the calibration a deployed robot does in
-    clean air)."""
+    clean air; a MOX resistance inverted to ppm, as the grid environment's robot sensing does)."""
     r = sensor.sample(t, position, rotation, fld)
+    to_ppm = getattr(sensor, "to_ppm", None)
+    if to_ppm is not None:
+        return float(to_ppm(r))
     return float(r) - float(getattr(sensor, "background_ppm", 0.0))
 
 
