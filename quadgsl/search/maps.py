@@ -143,6 +143,10 @@ class GridMaps:
     #: (heading order); None: cell centres, and every move between free cells.
     waypoints: np.ndarray | None = None
     moves: np.ndarray | None = None
+    #: the scenario's gas (``ethanol`` | ``co2`` ...): it picks the robot's gas sensor.
+    gas: str = "ethanol"
+    #: height (m) the field was sampled at; None: the field's default (the source height).
+    z: float | None = None
 
     @property
     def warmup_s(self) -> float:
@@ -205,6 +209,7 @@ class GridMaps:
         steady_from_s: float | None = None,
         name: str | None = None,
         clearance: bool = False,
+        z: float | None = None,
     ) -> GridMaps:
         """Grid the field's ``scenario`` and sample its frames on the navigation grid.
 
@@ -217,7 +222,8 @@ class GridMaps:
         (:func:`quadgsl.terrain.navgrid.navigation_grid`).
 
         ``steady_from_s`` default: the field's own ``steady_from_s``, else a third of the field
-        duration capped at 60 s."""
+        duration capped at 60 s. ``z``: the sampling height (m; default: the field's, the source
+        height)."""
         scen = field.scenario
         size, boxes = tuple(scen.size), scen.boxes_array()
         meshes = tuple(getattr(scen, "meshes", ()))
@@ -227,12 +233,13 @@ class GridMaps:
             occ, waypoints, moves = nav.occupancy, nav.waypoints, nav.moves
         else:
             occ = occupancy_grid(size, boxes, cell, dilate_radius, meshes=meshes)
+        at_z: dict[str, float] = {} if z is None else {"z": float(z)}
         if hasattr(field, "grid_series"):
-            times, conc, wind = field.grid_series(cell)
+            times, conc, wind = field.grid_series(cell, **at_z)
         else:
             times = np.asarray(field.times, dtype=float)
-            conc = np.stack([field.concentration_map(float(t), cell) for t in times])
-            wind = np.stack([field.wind_map(float(t), cell) for t in times])
+            conc = np.stack([field.concentration_map(float(t), cell, **at_z) for t in times])
+            wind = np.stack([field.wind_map(float(t), cell, **at_z) for t in times])
         times = np.asarray(times, dtype=float)
         conc = np.asarray(conc, dtype=np.float32)
         wind = np.asarray(wind, dtype=np.float32)[..., :2]
@@ -268,6 +275,8 @@ class GridMaps:
             steady_from_s=float(steady_from_s),
             waypoints=waypoints,
             moves=moves,
+            gas=str(getattr(getattr(scen, "source", None), "gas", "ethanol")),
+            z=None if z is None else float(z),
         )
 
     def waypoint(self, c: tuple[int, int]) -> np.ndarray:
@@ -287,6 +296,8 @@ class GridMaps:
             "source_cell": np.array(self.source_cell),
             "cell": np.array(self.cell),
             "steady_from_s": np.array(self.steady_from_s),
+            "gas": np.array(self.gas),
+            "z": np.array(np.nan if self.z is None else self.z),
         }
         if self.waypoints is not None and self.moves is not None:
             arrays.update(waypoints=self.waypoints, moves=self.moves)
@@ -309,6 +320,8 @@ class GridMaps:
                 steady_from_s=float(z["steady_from_s" if "steady_from_s" in z else "warmup_s"]),
                 waypoints=z["waypoints"].astype(float) if "waypoints" in z else None,
                 moves=z["moves"].astype(bool) if "moves" in z else None,
+                gas=str(z["gas"]) if "gas" in z else "ethanol",
+                z=float(z["z"]) if "z" in z and np.isfinite(z["z"]) else None,
             )
 
 
@@ -318,14 +331,19 @@ def cache_dir() -> Path:
 
 
 def load_maps(
-    spec: str, cell: float = DEFAULT_CELL, dilate_radius: float = 0.0, clearance: bool = False
+    spec: str,
+    cell: float = DEFAULT_CELL,
+    dilate_radius: float = 0.0,
+    clearance: bool = False,
+    z: float | None = None,
 ) -> GridMaps:
-    """Grid maps of a scenario given by name, scenario/field file path, or ``synthetic:KIND``
-    (``clearance``: see :meth:`GridMaps.from_field`).
+    """Grid maps of a scenario given by name, scenario/field file path, or ``synthetic:KIND``,
+    sampled at height ``z`` m (default: the source height; a synthetic field is 2-D;
+    ``clearance``: see :meth:`GridMaps.from_field`).
 
     Real fields come from ``quadgsl.plume.field.load_field`` (the shipped fields/ or a built
     one); the gridded result is cached as npz keyed by the field file's path and mtime."""
-    grid = _GridArgs(cell, dilate_radius, clearance)
+    grid = _GridArgs(cell, dilate_radius, clearance, z)
     if spec.startswith("synthetic:"):
         return grid.maps(synthetic_field(spec.split(":", 1)[1]))
     field_path = _field_file(spec)
@@ -392,13 +410,22 @@ class _GridArgs:
     cell: float
     dilate_radius: float
     clearance: bool
+    z: float | None = None
 
     @property
     def key(self) -> str:
-        return f"{self.cell}|{self.dilate_radius}" + ("|clearance" if self.clearance else "")
+        """Cache-key part; the cached maps record the gas (``|gas``) and the sampling height."""
+        return (
+            f"{self.cell}|{self.dilate_radius}"
+            + ("|clearance" if self.clearance else "")
+            + "|gas"
+            + ("" if self.z is None else f"|z={float(self.z)!r}")
+        )
 
     def maps(self, field: Any) -> GridMaps:
-        return GridMaps.from_field(field, self.cell, self.dilate_radius, clearance=self.clearance)
+        return GridMaps.from_field(
+            field, self.cell, self.dilate_radius, clearance=self.clearance, z=self.z
+        )
 
 
 def _built_maps(scenario_file: Path, grid: _GridArgs) -> GridMaps:
