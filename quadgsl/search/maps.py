@@ -345,7 +345,10 @@ def load_maps(
     one); the gridded result is cached as npz keyed by the field file's path and mtime."""
     grid = _GridArgs(cell, dilate_radius, clearance, z)
     if spec.startswith("synthetic:"):
-        return grid.maps(synthetic_field(spec.split(":", 1)[1]))
+        # a synthetic field is 2-D: sampled without a height
+        return _GridArgs(cell, dilate_radius, clearance).maps(
+            synthetic_field(spec.split(":", 1)[1])
+        )
     field_path = _field_file(spec)
     key = None
     scenario_file = _scenario_file(spec)
