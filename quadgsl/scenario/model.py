@@ -17,12 +17,14 @@ from typing import Any
 
 import numpy as np
 
+from quadgsl.scenario.gases import GAS_TABLE
 from quadgsl.scenario.toml_writer import dump_toml
 from quadgsl.terrain.mesh import top_surface_mask
 from quadgsl.terrain.occupancy import DEFAULT_FINE, occupancy_grid
 
 SIDES = ("west", "east", "south", "north")
-GASES = ("ethanol", "methane", "hydrogen", "acetone", "co2")
+#: Every gas a scenario may release (:data:`quadgsl.scenario.gases.GAS_TABLE`).
+GASES: tuple[str, ...] = tuple(GAS_TABLE)
 TERRAIN_KINDS = ("flat", "rough")
 
 
