@@ -2,16 +2,19 @@
 
 A field holds, for one scenario, the wind and gas time series of a filament simulation:
 
-- ``conc (T, nz, ny, nx)`` float16 ppm: the filament sum on a regular grid (cell centres at
-  ``conc_cell``, levels ``zs (nz,)`` m) every ``conc_dt`` s (``conc_times (T,)``);
-- ``wind_u, wind_v (Tw, my, mx)`` float16 m/s at the cell centres of ``wind_cell`` every ``wind_dt``
-  (``wind_times (Tw,)``); the flow is 2-D (w = 0, independent of z);
+- ``conc (T, nz, ny, nx)`` float16 ppm: the filament sum on a regular grid (cell centres
+  ``conc_x (nx,)``, ``conc_y (ny,)`` of ``grids.conc_cell``, levels ``conc_z (nz,)`` m from the
+  floor to 1.5 m) every ``conc_dt`` s (``conc_times (T,)``);
+- ``wind_u, wind_v, wind_w (Tw, nzw, my, mx)`` float16 m/s at the cell centres ``wind_x, wind_y``
+  of ``grids.wind_store_cell`` and the levels ``wind_z (nzw,)`` m, every ``wind_dt`` s
+  (``wind_times (Tw,)``): the layered air of :mod:`quadgsl.plume.air3d`, solved at
+  ``grids.wind_solver_cell``;
 - a subsampled filament snapshot series for drawing: ``fil (S, 4)`` float16 ``[x, y, z, sigma]``
   with ``fil_offsets (Ts + 1,)`` and ``fil_times (Ts,)``;
 - ``meta``: the JSON metadata (see :mod:`quadgsl.plume.fieldfile` for the file format).
 
 Sampling (docs/INTERFACES.md): concentration is trilinear in space (clamped at the grid border and
-between the extreme levels) and linear in time; wind is bilinear in x, y and linear in time.
+between the extreme levels) and linear in time; so is the wind (u, v, w).
 
 Times beyond the simulated span follow :func:`quadgsl.plume.interp.wrap_time`: ``t < 0`` is
 clamped to 0; ``t > duration_s`` loops the stationary part,
@@ -46,10 +49,8 @@ from quadgsl.plume.interp import (
     FloatArray,
     bilinear_weights,
     cell_centres,
-    centre_coord,
-    frame_coord,
     level_weights,
-    lower_corner,
+    sample_4d,
     time_bracket,
     wrap_time,
 )
@@ -101,16 +102,18 @@ class Field:
         where = f"{path or '<field>'} (embedded scenario)"
         self.scenario: Scenario = parse_scenario(meta["scenario_toml"], where)
         self.times = np.asarray(arrays["conc_times"], dtype=np.float64)
-        self.zs = np.asarray(arrays["zs"], dtype=np.float64)
+        self.zs = np.asarray(arrays["conc_z"], dtype=np.float64)
         self._conc = np.asarray(arrays["conc"], dtype=np.float32)
         self.wind_times = np.asarray(arrays["wind_times"], dtype=np.float64)
-        self._u = np.asarray(arrays["wind_u"], dtype=np.float32)
-        self._v = np.asarray(arrays["wind_v"], dtype=np.float32)
+        self.wind_zs = np.asarray(arrays["wind_z"], dtype=np.float64)
+        self._uvw = np.stack(
+            [np.asarray(arrays[n], dtype=np.float32) for n in ("wind_u", "wind_v", "wind_w")]
+        )  # (3, Tw, nzw, my, mx)
         self._fil = np.asarray(arrays["fil"], dtype=np.float32)
         self._fil_off = np.asarray(arrays["fil_offsets"], dtype=np.int64)
         self.fil_times = np.asarray(arrays["fil_times"], dtype=np.float64)
         self.conc_cell = float(meta["grids"]["conc_cell"])
-        self.wind_cell = float(meta["grids"]["wind_cell"])
+        self.wind_cell = float(meta["grids"]["wind_store_cell"])
         self.duration_s = float(meta["duration_s"])
         self.steady_from_s = float(meta["steady_from_s"])
         self.seed = int(meta["seed"])
@@ -145,7 +148,7 @@ class Field:
             tw = self.wrap(ts.reshape(-1))
             if len(tw) != len(p):
                 raise QuadgslError(f"concentration: {len(tw)} times for {len(p)} points")
-            return self._interp4(p, tw)
+            return sample_4d(self._conc, self.times, self.zs, self.conc_cell, p, tw)
         _, _, ny, nx = self._conc.shape
         corners = bilinear_weights(p[:, 0], p[:, 1], self.conc_cell, nx, ny)
         iza, izb, wz = level_weights(self.zs, p[:, 2])
@@ -156,64 +159,30 @@ class Field:
             out += wzz * corners.gather(f, iz * plane)
         return out
 
-    def _interp4(self, p: FloatArray, tw: FloatArray) -> FloatArray:
-        """Quadrilinear (t, z, y, x) interpolation of the concentration grid: one gather of the 16
-        corners per point, reduced axis by axis."""
-        conc = self._conc
-        nt, nz, ny, nx = conc.shape
-        ix, fx = lower_corner(centre_coord(p[:, 0], self.conc_cell, nx), nx)
-        iy, fy = lower_corner(centre_coord(p[:, 1], self.conc_cell, ny), ny)
-        iz, _, fz = level_weights(self.zs, p[:, 2])
-        it, ft = lower_corner(frame_coord(self.times, tw), nt)
-        plane = ny * nx
-        vol = nz * plane
-        steps = [
-            (vol if nt > 1 else 0),
-            (plane if nz > 1 else 0),
-            (nx if ny > 1 else 0),
-            (1 if nx > 1 else 0),
-        ]
-        offs = np.array(
-            [
-                a * steps[0] + b * steps[1] + c * steps[2] + d * steps[3]
-                for a in (0, 1)
-                for b in (0, 1)
-                for c in (0, 1)
-                for d in (0, 1)
-            ]
-        )
-        base = ((it * nz + iz) * ny + iy) * nx + ix
-        v = conc.ravel()[base[:, None] + offs[None, :]].reshape(-1, 2, 2, 2, 2)
-        v = v[..., 0] + (v[..., 1] - v[..., 0]) * fx.astype(np.float32)[:, None, None, None]
-        v = v[..., 0] + (v[..., 1] - v[..., 0]) * fy.astype(np.float32)[:, None, None]
-        v = v[..., 0] + (v[..., 1] - v[..., 0]) * fz.astype(np.float32)[:, None]
-        v = v[..., 0] + (v[..., 1] - v[..., 0]) * ft.astype(np.float32)
-        out: FloatArray = v.astype(np.float64)
-        return out
-
     # ---- wind
     def wind(self, points: npt.ArrayLike, t: npt.ArrayLike) -> FloatArray:
-        """Wind ``(N, 3)`` m/s at ``points (N, 3)`` and time ``t`` (scalar or (N,)); w = 0."""
+        """Wind ``(N, 3)`` m/s (u, v, w) at ``points (N, 3)`` m and time ``t`` (s, scalar or
+        ``(N,)``): trilinear in space between the stored levels, linear in time."""
         p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        nt, my, mx = self._u.shape
-        corners = bilinear_weights(p[:, 0], p[:, 1], self.wind_cell, mx, my)
-        g = frame_coord(self.wind_times, self.wrap(t))
-        it0 = np.minimum(g.astype(np.intp), nt - 1)
-        it1 = np.minimum(it0 + 1, nt - 1)
-        wt = g - it0
-        out = np.zeros((len(p), 3))
-        plane = my * mx
-        for k, arr in enumerate((self._u, self._v)):
-            f = arr.ravel()
-            for it, wtt in ((it0, 1 - wt), (it1, wt)):
-                out[:, k] += wtt * corners.gather(f, it * plane)
+        tw = self.wrap(t)
+        if len(tw) == 1:
+            tw = np.full(len(p), tw[0])
+        elif len(tw) != len(p):
+            raise QuadgslError(f"wind: {len(tw)} times for {len(p)} points")
+        out = np.empty((len(p), 3))
+        for k in range(3):
+            out[:, k] = sample_4d(
+                self._uvw[k], self.wind_times, self.wind_zs, self.wind_cell, p, tw
+            )
         return out
 
     def mean_wind(self) -> FloatArray:
-        """Domain- and time-averaged wind ``(3,)`` m/s over the free (non-obstacle) stored cells."""
-        speed = np.hypot(self._u, self._v).mean(axis=0)
+        """Domain- and time-averaged wind ``(3,)`` m/s over the free (non-obstacle) stored cells
+        of every level."""
+        u, v, w = (a.mean(axis=0) for a in self._uvw)
+        speed = np.hypot(u, v)
         free = speed > 0 if (speed > 0).any() else np.ones_like(speed, bool)
-        return np.array([self._u.mean(axis=0)[free].mean(), self._v.mean(axis=0)[free].mean(), 0.0])
+        return np.array([u[free].mean(), v[free].mean(), w[free].mean()])
 
     # ---- navigation grid
     def nav_points(
@@ -303,6 +272,7 @@ class Field:
             "gas": self.scenario.source.gas,
             "seed": self.seed,
             "wind_model": self.meta.get("wind_model"),
+            "air": self.meta.get("air"),
             "conc_grid": {
                 "cell": self.conc_cell,
                 "z_levels": self.zs.tolist(),
@@ -312,8 +282,9 @@ class Field:
             },
             "wind_grid": {
                 "cell": self.wind_cell,
+                "z_levels": self.wind_zs.tolist(),
                 "frames": len(self.wind_times),
-                "shape": list(self._u.shape[1:]),
+                "shape": list(self._uvw.shape[2:]),
                 "solver_cell": self.meta.get("grids", {}).get("wind_solver_cell"),
             },
             "max_ppm": float(self._conc.max(initial=0.0)),

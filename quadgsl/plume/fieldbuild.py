@@ -21,14 +21,15 @@ from tqdm import tqdm
 
 from quadgsl import QuadgslError, __version__
 from quadgsl.budget import check_budget, estimate_grid_cells
+from quadgsl.plume.air3d import AirParams, LayeredWind, solve_layered
 from quadgsl.plume.fieldfile import FORMAT, FORMAT_VERSION, checksum
-from quadgsl.plume.filaments import FilamentModel, SimParams, WindLike
-from quadgsl.plume.interp import FloatArray
+from quadgsl.plume.filaments import FilamentModel, SimParams, WindLike, obstacle_height_map
+from quadgsl.plume.interp import FloatArray, cell_centres
 from quadgsl.plume.solver import DEFAULT_WIND_PARAMS
 from quadgsl.plume.splat import GridSpec, GridSplatter
-from quadgsl.plume.wind import solve_for_scenario
 from quadgsl.plume.windseries import WindSeries
 from quadgsl.scenario import Scenario, parse_scenario
+from quadgsl.scenario.gases import gas
 
 
 @dataclass(frozen=True)
@@ -40,8 +41,11 @@ class FieldParams:
     #: Concentration frame interval (s): the grid environment moves every ~2.5 s; sensors
     #: interpolate between frames.
     conc_dt: float = 1.0
-    #: Concentration levels (m): the ground, the sensor/source height, above.
-    z_levels: tuple[float, ...] = (0.1, 0.3, 0.6)
+    #: Concentration levels (m) from the floor to 1.5 m: near the ground, the sensor/source
+    #: height, a block top, a standing sensor, above (levels at or above the ceiling are dropped).
+    z_levels: tuple[float, ...] = (0.1, 0.3, 0.6, 1.0, 1.5)
+    #: Stored wind levels (m), as ``z_levels``.
+    wind_z_levels: tuple[float, ...] = (0.1, 0.3, 0.6, 1.0, 1.5)
     #: Flow-solver cell (m): 150 x 150 cells for a 15 m arena.
     wind_cell: float = 0.1
     #: Flow-solver output interval (s) seen by the filaments.
@@ -62,6 +66,8 @@ class FieldParams:
     steady_from_s: float = 60.0
     #: Numerics of the filament simulation.
     sim: SimParams = field(default_factory=SimParams)
+    #: The layered air of the flow solver (:mod:`quadgsl.plume.air3d`).
+    air: AirParams = field(default_factory=AirParams)
 
     def __post_init__(self) -> None:
         """Reject parameters a build cannot use (the message names the field)."""
@@ -74,11 +80,19 @@ class FieldParams:
             value = getattr(self, name)
             if value < 0:
                 raise QuadgslError(f"field params: {name} must be >= 0, got {value}")
-        zs = self.z_levels
-        if not zs or any(b <= a for a, b in pairwise(zs)):
-            raise QuadgslError(
-                f"field params: z_levels must be a non-empty increasing sequence, got {zs}"
-            )
+        for name in ("z_levels", "wind_z_levels"):
+            zs = getattr(self, name)
+            if not zs or zs[0] < 0 or any(b <= a for a, b in pairwise(zs)):
+                raise QuadgslError(
+                    f"field params: {name} must be a non-empty increasing sequence of heights "
+                    f">= 0, got {zs}"
+                )
+
+
+def levels_below(levels: tuple[float, ...], ceiling: float) -> tuple[float, ...]:
+    """The ``levels`` (m) under the ``ceiling`` (m); at least the lowest one."""
+    kept = tuple(z for z in levels if z < ceiling)
+    return kept or (min(levels[0], 0.5 * ceiling),)
 
 
 #: The default field parameters.
@@ -102,7 +116,8 @@ def estimate_build(
     arena cells, frames and levels of each grid, the live filaments (release rate × duration,
     capped at ``sim.max_filaments``) and the time steps (duration / dt) of each model."""
     dur = sc.duration_s
-    nz = len(params.z_levels)
+    nz = len(levels_below(params.z_levels, sc.height))
+    nzw = len(levels_below(params.wind_z_levels, sc.height))
     conc_cells = estimate_grid_cells(sc.size, params.conc_cell) * nz
     conc_frames = math.floor(dur / params.conc_dt) + 1
     live = min(sc.source.release_rate * dur, float(params.sim.max_filaments))
@@ -115,7 +130,7 @@ def estimate_build(
         + conc_cells * 8 * SPLAT_COPIES
         + live * BYTES_PER_FILAMENT
         + snaps * 4 * 2
-        + store_cells * store_frames * 2 * 8
+        + store_cells * store_frames * nzw * 3 * 8
     )
     seconds = steps * live * SECONDS_PER_FILAMENT_STEP + conc_frames * live * SECONDS_PER_SPLAT
     solver_cells = estimate_grid_cells(sc.size, params.wind_cell)
@@ -125,8 +140,13 @@ def estimate_build(
         wp = DEFAULT_WIND_PARAMS
         dt = min(wp.max_dt, wp.cfl * params.wind_cell / max(sc.wind.speed, 1e-9))
         solver_steps = (dur + wp.warmup_bounds[1]) / dt
-        seconds += solver_steps * solver_cells * SECONDS_PER_SOLVER_CELL_STEP
+        # the floor layer at wind_cell, the others (at most max_layers - 1) at the layer cell
+        upper = max(params.air.layer_cell, params.wind_cell)
+        n_up = max(0, min(len(sc.obstacles) + len(sc.meshes), params.air.max_layers - 1))
+        upper_work = n_up * (params.wind_cell / upper) ** 3
+        seconds += solver_steps * solver_cells * SECONDS_PER_SOLVER_CELL_STEP * (1 + upper_work)
         mem += solver_cells * 8 * 16
+        mem += solver_cells * (math.floor(dur / params.wind_dt) + 1) * 2 * 4 * upper_work
     return mem, seconds
 
 
@@ -145,15 +165,20 @@ def check_build_budget(sc: Scenario, params: FieldParams, solve_wind: bool = Tru
 def default_wind(
     scenario: Scenario, params: FieldParams, seed: int, progress: bool
 ) -> tuple[WindLike, str]:
-    """The flow solver's wind for ``scenario`` (:mod:`quadgsl.plume.wind`): ``(wind, model)``."""
-    w = solve_for_scenario(
+    """The flow solver's layered wind for ``scenario`` (:mod:`quadgsl.plume.air3d`):
+    ``(wind, model)``."""
+    res = params.sim.obstacle_resolution
+    w = solve_layered(
         scenario,
+        obstacle_height_map(scenario, res),
+        res,
         resolution=params.wind_cell,
         output_dt=params.wind_dt,
         seed=seed,
         progress=progress,
+        params=params.air,
     )
-    return w, "quadgsl.plume.wind (2-D Chorin projection)"
+    return w, f"quadgsl.plume.air3d ({len(w.layers)} layers of the 2-D Chorin projection)"
 
 
 class _Recorder:
@@ -206,7 +231,7 @@ def _simulate(
     model = FilamentModel(sc, wind, rng, params.sim)
     fp = sc.filaments
     dur = sc.duration_s
-    grid = GridSpec.make(sc.size, params.conc_cell, params.z_levels)
+    grid = GridSpec.make(sc.size, params.conc_cell, levels_below(params.z_levels, sc.height))
     splat = GridSplatter(
         grid,
         model.hmap,
@@ -236,23 +261,33 @@ def _simulate(
 
 
 def _stored_wind(
-    wind: WindLike, params: FieldParams
-) -> tuple[FloatArray, npt.NDArray[np.floating], npt.NDArray[np.floating]]:
-    """``(times, u, v)`` of the stored wind: frames every ``wind_store_dt``, fluid-cell block
-    average onto ``wind_store_cell``, rounded to ``wind_quantum``."""
-    series = (
-        wind if isinstance(wind, WindSeries) else WindSeries(wind.times, wind.u, wind.v, wind.cell)
-    )
-    stored = series.resample(cell=params.wind_store_cell, dt=params.wind_store_dt)
-    wu: npt.NDArray[np.floating] = stored.u
-    wv: npt.NDArray[np.floating] = stored.v
+    wind: WindLike, params: FieldParams, levels: tuple[float, ...]
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """``(times, u, v, w)`` of the stored wind, ``(Tw, nz, my, mx)``: frames every
+    ``wind_store_dt`` at ``levels`` m, fluid-cell block average onto ``wind_store_cell``, rounded
+    to ``wind_quantum``. A plain 2-D wind is the same at every level with w = 0."""
+    cell, dt = params.wind_store_cell, params.wind_store_dt
+    if isinstance(wind, LayeredWind):
+        times, wu, wv, ww = wind.stored(cell, dt, levels)
+    else:
+        series = (
+            wind
+            if isinstance(wind, WindSeries)
+            else WindSeries(wind.times, wind.u, wind.v, wind.cell)
+        )
+        st = series.resample(cell=cell, dt=dt)
+        times = st.times
+        wu = np.repeat(st.u[:, None].astype(np.float64), len(levels), axis=1)
+        wv = np.repeat(st.v[:, None].astype(np.float64), len(levels), axis=1)
+        ww = np.zeros_like(wu)
     if params.wind_quantum > 0:
-        wu = np.round(wu / params.wind_quantum) * params.wind_quantum
-        wv = np.round(wv / params.wind_quantum) * params.wind_quantum
-    return stored.times, wu, wv
+        wu, wv, ww = (np.round(a / params.wind_quantum) * params.wind_quantum for a in (wu, wv, ww))
+    return times, wu, wv, ww
 
 
-def _meta(sc: Scenario, seed: int, params: FieldParams, wind_model: str) -> dict[str, Any]:
+def _meta(
+    sc: Scenario, seed: int, params: FieldParams, wind_model: str, wind: WindLike
+) -> dict[str, Any]:
     """The field's metadata, without its checksum."""
     fp = sc.filaments
     dur = sc.duration_s
@@ -267,6 +302,12 @@ def _meta(sc: Scenario, seed: int, params: FieldParams, wind_model: str) -> dict
         "duration_s": dur,
         "steady_from_s": min(params.steady_from_s, 0.5 * dur),
         "wind_model": wind_model,
+        "air": wind.describe() if isinstance(wind, LayeredWind) else None,
+        "buoyancy": {
+            "on": params.sim.buoyancy,
+            "specific_gravity": gas(sc.source.gas).specific_gravity,
+            "source_fraction": params.sim.source_fraction,
+        },
         "build": {
             "wind_cell": params.wind_cell,
             "wind_dt": params.wind_dt,
@@ -283,9 +324,10 @@ def _meta(sc: Scenario, seed: int, params: FieldParams, wind_model: str) -> dict
         },
         "grids": {
             "conc_cell": params.conc_cell,
-            "wind_cell": params.wind_store_cell,
+            "wind_store_cell": params.wind_store_cell,
             "wind_solver_cell": params.wind_cell,
-            "z_levels": list(params.z_levels),
+            "z_levels": list(levels_below(params.z_levels, sc.height)),
+            "wind_z_levels": list(levels_below(params.wind_z_levels, sc.height)),
             "conc_dt": params.conc_dt,
             "wind_dt": params.wind_store_dt,
             "snapshot_dt": params.snapshot_dt,
@@ -322,7 +364,10 @@ def field_arrays(
     if wind is None:
         wind, wind_model = default_wind(sc, params, seed, progress)
     rec, grid = _simulate(sc, wind, params, seed, progress)
-    wind_times, wu, wv = _stored_wind(wind, params)
+    wind_levels = levels_below(params.wind_z_levels, sc.height)
+    wind_times, wu, wv, ww = _stored_wind(wind, params, wind_levels)
+    my, mx = wu.shape[2:]
+    wc = params.wind_store_cell
     snaps = rec.snaps
     offsets = np.zeros(len(snaps) + 1, dtype=np.int64)
     offsets[1:] = np.cumsum([len(s) for s in snaps])
@@ -330,15 +375,21 @@ def field_arrays(
     arrays: dict[str, npt.NDArray[Any]] = {
         "conc": rec.conc,
         "conc_times": np.arange(0.0, sc.duration_s + 1e-9, params.conc_dt).astype(np.float32),
-        "zs": grid.zs.astype(np.float32),
+        "conc_x": grid.xs.astype(np.float32),
+        "conc_y": grid.ys.astype(np.float32),
+        "conc_z": grid.zs.astype(np.float32),
         "wind_u": wu.astype(np.float16),
         "wind_v": wv.astype(np.float16),
+        "wind_w": ww.astype(np.float16),
         "wind_times": wind_times.astype(np.float32),
+        "wind_x": cell_centres(mx, wc).astype(np.float32),
+        "wind_y": cell_centres(my, wc).astype(np.float32),
+        "wind_z": np.asarray(wind_levels, dtype=np.float32),
         "fil": np.concatenate(snaps) if snaps else np.zeros((0, 4), np.float16),
         "fil_offsets": offsets,
         "fil_times": snap_times[: len(snaps)].astype(np.float32),
     }
-    meta = _meta(sc, seed, params, wind_model or "given")
+    meta = _meta(sc, seed, params, wind_model or "given", wind)
     meta["sha256"] = checksum(arrays)
     return arrays, meta
 
@@ -350,4 +401,5 @@ __all__ = [
     "default_wind",
     "estimate_build",
     "field_arrays",
+    "levels_below",
 ]

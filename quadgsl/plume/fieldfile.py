@@ -8,10 +8,9 @@ parameters and a SHA-256 checksum over every other array. The arrays are describ
 
 Reading checks the zip, the checksum and then the schema of :mod:`quadgsl.plume.fieldschema`
 (shapes, dtypes, finite values, ranges, meta keys); any failure raises
-:class:`quadgsl.QuadgslError` naming the file. Versions: files of version 2
-(:data:`FORMAT_VERSION`) must carry ``scenario_hash``; version 1 files, written before the hash
-existed, are read and their hash is computed from the embedded scenario TOML
-(:func:`field_scenario_hash`).
+:class:`quadgsl.QuadgslError` naming the file. Version 3 (:data:`FORMAT_VERSION`) stores the wind
+and the concentration on levels in z with their coordinate vectors; files of versions 1 and 2 (a
+2-D wind) are refused with one error naming the file, its version and the rebuild command.
 
 Writing validates the file's content first, then writes a temporary file next to the target
 named ``.NAME.tmp-PID`` and renames it into place. A process killed meanwhile leaves that file
@@ -42,15 +41,17 @@ from quadgsl.scenario import Scenario, parse_scenario, resolve_named_file
 Arrays = Mapping[str, npt.NDArray[Any]]
 
 FORMAT = "quadgsl-field"
-FORMAT_VERSION = 2
-#: Versions this quadgsl reads (1: without ``scenario_hash``).
-READABLE_VERSIONS = (1, 2)
+FORMAT_VERSION = 3
+#: Versions this quadgsl reads.
+READABLE_VERSIONS = (3,)
 #: Test hook: when set to a path, :func:`save_field` creates that file once the temporary file is
 #: written and then sleeps, so a test can kill the process at a known point.
 PAUSE_ENV = "QUADGSL_TEST_PAUSE_FIELD_WRITE"
 _TMP_MARK = ".tmp-"
 ARRAY_NAMES = (
-    "conc", "conc_times", "zs", "wind_u", "wind_v", "wind_times", "fil", "fil_offsets", "fil_times",
+    "conc", "conc_times", "conc_x", "conc_y", "conc_z",
+    "wind_u", "wind_v", "wind_w", "wind_times", "wind_x", "wind_y", "wind_z",
+    "fil", "fil_offsets", "fil_times",
 )  # fmt: skip
 
 
@@ -72,8 +73,8 @@ def resolve_field_path(name_or_path: str | Path) -> Path:
 
 
 def field_scenario_hash(meta: Mapping[str, Any]) -> str:
-    """The content hash of the scenario a field was built from: ``meta["scenario_hash"]``, or for
-    a version 1 file the hash of its embedded scenario TOML."""
+    """The content hash of the scenario a field was built from: ``meta["scenario_hash"]``, or
+    (without it) the hash of its embedded scenario TOML."""
     h = meta.get("scenario_hash")
     if isinstance(h, str):
         return h
@@ -202,9 +203,12 @@ def _parse_meta(path: Path, meta_bytes: bytes) -> dict[str, Any]:
         raise QuadgslError(f"{path}: not a quadgsl field file")
     version = meta.get("version")
     if isinstance(version, bool) or version not in READABLE_VERSIONS:
+        name = meta.get("scenario_name")
+        name = name if isinstance(name, str) and name else path.stem
         raise QuadgslError(
             f"{path}: field format version {version} "
-            f"(this quadgsl reads {', '.join(map(str, READABLE_VERSIONS))}); rebuild it"
+            f"(this quadgsl reads {', '.join(map(str, READABLE_VERSIONS))}: wind and "
+            f"concentration in 3-D); rebuild with `quadgsl fields build {name}`"
         )
     return meta
 

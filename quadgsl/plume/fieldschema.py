@@ -6,18 +6,21 @@ naming the file, the array or meta key and the problem:
 
 - ``meta``: the keys and types of :data:`META_TYPES`; ``0 <= steady_from_s < duration_s``,
   ``duration_s`` equal to the embedded scenario's; positive finite grid cells; the embedded
-  scenario TOML passes the scenario loader; from format version 2 on, ``scenario_hash`` is that
-  scenario's :meth:`~quadgsl.scenario.Scenario.content_hash`;
+  scenario TOML passes the scenario loader; ``scenario_hash`` is that scenario's
+  :meth:`~quadgsl.scenario.Scenario.content_hash`; ``grids`` holds ``conc_cell``,
+  ``wind_store_cell`` and ``wind_solver_cell``;
 - every array: exactly the names of ``ARRAY_NAMES``, a real numeric dtype (no object, complex,
   string, bool), finite values, the documented number of dimensions;
-- shapes: ``conc (T, nz, ny, nx)`` with ``T = len(conc_times)``, ``nz = len(zs)`` and
-  ``(ny, nx)`` the scenario's grid at ``grids.conc_cell``; ``wind_u`` and ``wind_v`` both
-  ``(Tw, my, mx)`` with ``Tw = len(wind_times)`` covering the arena at ``grids.wind_cell``;
-  ``fil (S, 4)``, ``fil_offsets (Ts + 1,)`` integer, from 0 to S and non-decreasing,
-  ``fil_times (Ts,)``;
+- shapes: ``conc (T, nz, ny, nx)`` with ``T = len(conc_times)``, ``(nz, ny, nx)`` the lengths
+  of ``conc_z, conc_y, conc_x`` and ``(ny, nx)`` the scenario's grid at ``grids.conc_cell``;
+  ``wind_u``, ``wind_v`` and ``wind_w`` all ``(Tw, nzw, my, mx)`` with ``Tw = len(wind_times)``,
+  ``(nzw, my, mx)`` the lengths of ``wind_z, wind_y, wind_x``, covering the arena at
+  ``grids.wind_store_cell``; ``fil (S, 4)``, ``fil_offsets (Ts + 1,)`` integer, from 0 to S and
+  non-decreasing, ``fil_times (Ts,)``;
+- coordinates: ``conc_x, conc_y`` (``wind_x, wind_y``) the cell centres of the grid's cell (within
+  1 mm), ``conc_z``, ``wind_z`` strictly increasing heights in ``[0, height]`` of the scenario;
 - ranges: concentration in ``[0, MAX_PPM]``, wind speed components within ``MAX_WIND``, times
-  in ``[0, duration_s]`` and strictly increasing, levels strictly increasing, filament widths
-  not negative.
+  in ``[0, duration_s]`` and strictly increasing, filament widths not negative.
 """
 
 from __future__ import annotations
@@ -58,12 +61,17 @@ META_OPTIONAL: dict[str, tuple[type, ...]] = {
     "build": (dict,),
     "units": (dict,),
     "filaments": (dict,),
+    "air": (dict,),
+    "buoyancy": (dict,),
 }
 #: Number of dimensions of every array.
 NDIM = {
-    "conc": 4, "conc_times": 1, "zs": 1, "wind_u": 3, "wind_v": 3, "wind_times": 1, "fil": 2,
-    "fil_offsets": 1, "fil_times": 1,
+    "conc": 4, "conc_times": 1, "conc_x": 1, "conc_y": 1, "conc_z": 1,
+    "wind_u": 4, "wind_v": 4, "wind_w": 4, "wind_times": 1, "wind_x": 1, "wind_y": 1, "wind_z": 1,
+    "fil": 2, "fil_offsets": 1, "fil_times": 1,
 }  # fmt: skip
+#: Slack (m) on stored cell-centre coordinates (float32).
+COORD_SLACK = 1e-3
 
 Arrays = Mapping[str, npt.NDArray[Any]]
 
@@ -110,10 +118,10 @@ def check_meta(ck: _Check, meta: Mapping[str, Any], versions: tuple[int, ...]) -
         raise ck.fail("meta duration_s", f"{duration:g} s, the scenario says {sc.duration_s:g} s")
     if not 0.0 <= steady < duration:
         raise ck.fail("meta steady_from_s", f"need 0 <= {steady:g} < duration_s = {duration:g}")
-    for key in ("conc_cell", "wind_cell"):
+    for key in ("conc_cell", "wind_store_cell", "wind_solver_cell"):
         _meta_number(ck, meta["grids"], key, f"grids.{key}")
-    for key, v in meta["grids"].items():  # every grid entry: positive numbers (z_levels a list)
-        values = v if key == "z_levels" and isinstance(v, list) else [v]
+    for key, v in meta["grids"].items():  # every grid entry: positive numbers (levels: lists)
+        values = v if key in ("z_levels", "wind_z_levels") and isinstance(v, list) else [v]
         if not all(_typed(x, (int, float)) and math.isfinite(x) and x > 0 for x in values):
             raise ck.fail(f"meta grids.{key}", f"expected positive finite numbers, got {v!r}")
     if meta["version"] >= 2 or "scenario_hash" in meta:
@@ -153,44 +161,65 @@ def _times(ck: _Check, a: npt.NDArray[Any], name: str, duration: float, strict: 
         raise ck.fail(f"array {name}", "times are not increasing")
 
 
+def _check_coords(
+    ck: _Check, arrays: Arrays, prefix: str, shape: tuple[int, ...], cell: float, sc: Scenario
+) -> None:
+    """``{prefix}_x, _y`` the cell centres of ``cell`` m, ``{prefix}_z`` strictly increasing
+    heights within the room, their lengths ``shape = (nz, ny, nx)``."""
+    for axis, n in zip("zyx", shape):
+        name = f"{prefix}_{axis}"
+        a = _array(ck, arrays, name).astype(np.float64)
+        if len(a) != n:
+            raise ck.fail(f"array {name}", f"{len(a)} entries for {n} grid {axis} cells")
+        if axis == "z":
+            if (np.diff(a) <= 0).any():
+                raise ck.fail(f"array {name}", "levels are not strictly increasing")
+            if n and (a[0] < 0 or a[-1] > sc.height + COORD_SLACK):
+                raise ck.fail(
+                    f"array {name}", f"levels {a[0]:g}..{a[-1]:g} m outside [0, {sc.height:g}]"
+                )
+        elif n and np.abs(a - (np.arange(n) + 0.5) * cell).max() > COORD_SLACK:
+            raise ck.fail(f"array {name}", f"not the cell centres of {cell:g} m cells")
+
+
 def _check_conc(ck: _Check, arrays: Arrays, sc: Scenario, meta: Mapping[str, Any]) -> None:
-    conc, times, zs = (_array(ck, arrays, n) for n in ("conc", "conc_times", "zs"))
+    conc, times = (_array(ck, arrays, n) for n in ("conc", "conc_times"))
     nt, nz, ny, nx = conc.shape
     if min(conc.shape) < 1:
         raise ck.fail("array conc", f"empty shape {conc.shape}")
     if nt != len(times):
         raise ck.fail("array conc", f"{nt} frames, conc_times has {len(times)}")
-    if nz != len(zs):
-        raise ck.fail("array conc", f"{nz} levels, zs has {len(zs)}")
     cell = float(meta["grids"]["conc_cell"])
     want = grid_shape(sc.size, cell)
     if (ny, nx) != want:
         raise ck.fail("array conc", f"grid {(ny, nx)}, the arena at {cell:g} m gives {want}")
+    _check_coords(ck, arrays, "conc", (nz, ny, nx), cell, sc)
     lo, hi = float(conc.min()), float(conc.max())
     if lo < 0 or hi > MAX_PPM:
         raise ck.fail("array conc", f"values {lo:g}..{hi:g} ppm outside [0, {MAX_PPM:g}]")
     _times(ck, times, "conc_times", float(meta["duration_s"]), strict=True)
-    if len(zs) > 1 and (np.diff(zs.astype(np.float64)) <= 0).any():
-        raise ck.fail("array zs", "levels are not strictly increasing")
 
 
 def _check_wind(ck: _Check, arrays: Arrays, sc: Scenario, meta: Mapping[str, Any]) -> None:
-    u, v, times = (_array(ck, arrays, n) for n in ("wind_u", "wind_v", "wind_times"))
-    if u.shape != v.shape:
-        raise ck.fail("array wind_v", f"shape {v.shape} differs from wind_u {u.shape}")
-    nt, my, mx = u.shape
+    names = ("wind_u", "wind_v", "wind_w", "wind_times")
+    u, v, w, times = (_array(ck, arrays, n) for n in names)
+    for name, a in (("wind_v", v), ("wind_w", w)):
+        if a.shape != u.shape:
+            raise ck.fail(f"array {name}", f"shape {a.shape} differs from wind_u {u.shape}")
+    nt, nz, my, mx = u.shape
     if min(u.shape) < 1:
         raise ck.fail("array wind_u", f"empty shape {u.shape}")
     if nt != len(times):
         raise ck.fail("array wind_u", f"{nt} frames, wind_times has {len(times)}")
-    cell = float(meta["grids"]["wind_cell"])
+    cell = float(meta["grids"]["wind_store_cell"])
+    _check_coords(ck, arrays, "wind", (nz, my, mx), cell, sc)
     lx, ly = sc.size
     if abs(mx * cell - lx) > cell + 1e-6 * lx or abs(my * cell - ly) > cell + 1e-6 * ly:
         raise ck.fail(
             "array wind_u",
             f"grid {(my, mx)} at {cell:g} m does not cover the arena {lx:g} x {ly:g}",
         )
-    for name, a in (("wind_u", u), ("wind_v", v)):
+    for name, a in (("wind_u", u), ("wind_v", v), ("wind_w", w)):
         peak = float(np.abs(a).max())
         if peak > MAX_WIND:
             raise ck.fail(f"array {name}", f"|wind| reaches {peak:g} m/s (limit {MAX_WIND:g})")
@@ -236,4 +265,4 @@ def validate_field(
     return sc
 
 
-__all__ = ["MAX_WIND", "META_OPTIONAL", "META_TYPES", "NDIM", "validate_field"]
+__all__ = ["COORD_SLACK", "MAX_WIND", "META_OPTIONAL", "META_TYPES", "NDIM", "validate_field"]

@@ -2,8 +2,10 @@
 
 Each filament is a Gaussian puff: centre ``(x, y, z)`` (m, world frame) and width
 ``σ² = σ0² + γ·age``. Filaments are released at the source (a Poisson count per step with
-``variable_rate``, else a steady count), advected by the wind interpolated at their centre, moved by
-a Gaussian random walk of ``noise`` metres per axis per step, and:
+``variable_rate``, else a steady count), advected by the wind interpolated at their centre
+(3-D when the wind is layered, :mod:`quadgsl.plume.air3d`), drifted vertically by their buoyancy
+(:mod:`quadgsl.plume.buoyancy`), moved by a Gaussian random walk of ``noise`` metres per axis
+per step, and:
 
 - a move that would end inside an obstacle, below the floor or above the ceiling is not taken (the
   filament stays where it was for that step), as in GADEN;
@@ -31,6 +33,7 @@ import numpy as np
 import numpy.typing as npt
 
 from quadgsl import QuadgslError
+from quadgsl.plume.buoyancy import buoyant_velocity
 from quadgsl.plume.interp import FloatArray, bilinear_weights, clamp_index, time_bracket
 from quadgsl.plume.splat import (
     GridSpec,
@@ -42,6 +45,7 @@ from quadgsl.plume.splat import (
 )
 from quadgsl.plume.windseries import WindSeries, inlet_outlet_uniform_wind, uniform_wind
 from quadgsl.scenario import Opening, Scenario
+from quadgsl.scenario.gases import gas
 from quadgsl.terrain.mesh import mesh_height_map
 from quadgsl.terrain.occupancy import grid_shape, rasterize_boxes
 
@@ -104,6 +108,11 @@ class SimParams:
     cutoff_sigmas: float = 5.0
     #: Ray-marching step (m) of the line-of-sight test.
     los_step: float = 0.05
+    #: Buoyancy from the gas's specific gravity (:mod:`quadgsl.plume.buoyancy`).
+    buoyancy: bool = True
+    #: Mole fraction of the gas in a fresh filament for its buoyancy, in [0, 1]: 0 = the
+    #: filament's own ``ppm_center`` (a dilute release), 1 = a pure-gas release (dry ice).
+    source_fraction: float = 0.0
 
     def __post_init__(self) -> None:
         """Reject parameters the simulation cannot run with (the message names the field)."""
@@ -111,6 +120,11 @@ class SimParams:
             value = getattr(self, name)
             if not value > 0:
                 raise QuadgslError(f"filament sim params: {name} must be positive, got {value}")
+        if not 0.0 <= self.source_fraction <= 1.0:
+            raise QuadgslError(
+                "filament sim params: source_fraction must be in [0, 1], got "
+                f"{self.source_fraction}"
+            )
         if self.release_spread < 0 or self.max_filaments < 1:
             raise QuadgslError(
                 "filament sim params: release_spread must be >= 0 and max_filaments >= 1, got "
@@ -174,6 +188,9 @@ class FilamentModel:
         self.t = 0.0
         self._carry = 0.0  # fractional filament count carried between steps (steady release)
         self.releasing = True  # False: no new filaments (for puff experiments)
+        self._sg = gas(scenario.source.gas).specific_gravity
+        x0 = params.source_fraction or self.fp.ppm_center * 1e-6
+        self._x0 = x0 if params.buoyancy and self._sg != 1.0 else 0.0
 
     def height_at(self, x: FloatArray, y: FloatArray) -> FloatArray:
         """Obstacle height (m) under the points ``x, y (N,)`` (the border cell outside the map)."""
@@ -211,15 +228,15 @@ class FilamentModel:
         self._release(dt)
         pos, age = self.state.pos, self.state.age
         if len(pos):
-            u, v = self.wind.sample_xy(pos[:, 0], pos[:, 1], self.t)
             new = pos.copy()
-            new[:, 0] += u * dt
-            new[:, 1] += v * dt
+            new += self._velocity(pos) * dt
             if self.fp.noise > 0:
                 new += self.rng.normal(0.0, self.fp.noise, size=new.shape)
             gone = _outlet_mask(new[:, 0], new[:, 1], self.sc.size, self.sc.outlet)
             blocked = self._blocked(new)
             new[blocked] = pos[blocked]
+            if self._x0 > 0:
+                self._settle(new, dt)
             keep = ~gone
             age = age + dt
             pos, age = new[keep], age[keep]
@@ -227,6 +244,29 @@ class FilamentModel:
                 pos, age = pos[-self.params.max_filaments :], age[-self.params.max_filaments :]
             self.state.pos, self.state.age = pos, age
         self.t += dt
+
+    def _velocity(self, pos: FloatArray) -> FloatArray:
+        """Wind ``(M, 3)`` m/s at the filaments: 3-D when the wind has ``sample_xyz`` (a layered
+        wind), else its horizontal wind with w = 0."""
+        out = np.zeros_like(pos)
+        sample_xyz = getattr(self.wind, "sample_xyz", None)
+        if sample_xyz is not None:
+            u, v, w = sample_xyz(pos[:, 0], pos[:, 1], pos[:, 2], self.t)
+            out[:, 2] = w
+        else:
+            u, v = self.wind.sample_xy(pos[:, 0], pos[:, 1], self.t)
+        out[:, 0], out[:, 1] = u, v
+        return out
+
+    def _settle(self, pos: FloatArray, dt: float) -> None:
+        """The buoyant drift of one step, in place: sinking filaments come to rest on the floor or
+        an obstacle top, rising ones under the ceiling."""
+        wb = buoyant_velocity(self.sigma(), self._x0, self.fp.sigma0, self._sg)
+        floor = self.height_at(pos[:, 0], pos[:, 1])
+        z = pos[:, 2] + wb * dt
+        pos[:, 2] = np.where(
+            wb < 0, np.maximum(z, np.minimum(floor, pos[:, 2])), np.minimum(z, self.sc.height)
+        )
 
     def _blocked(self, new: FloatArray) -> BoolArray:
         """True for moves to ``new (M, 3)`` that are not taken: outside the arena's walls, below

@@ -149,6 +149,49 @@ def bilinear_weights(x: npt.ArrayLike, y: npt.ArrayLike, cell: float, nx: int, n
     return bilinear_corners(centre_coord(x, cell, nx), centre_coord(y, cell, ny), nx, ny)
 
 
+def sample_4d(
+    grid: npt.NDArray[np.float32],
+    times: FloatArray,
+    levels: FloatArray,
+    cell: float,
+    p: FloatArray,
+    tw: FloatArray,
+) -> FloatArray:
+    """Quadrilinear (t, z, y, x) interpolation of ``grid (T, nz, ny, nx)`` (frames at ``times``,
+    heights ``levels`` m, cell-centred ``cell``-m cells from 0) at points ``p (N, 3)`` m and wrapped
+    times ``tw (N,)`` s, clamped at every border: one gather of the 16 corners per point, reduced
+    axis by axis."""
+    nt, nz, ny, nx = grid.shape
+    ix, fx = lower_corner(centre_coord(p[:, 0], cell, nx), nx)
+    iy, fy = lower_corner(centre_coord(p[:, 1], cell, ny), ny)
+    iz, _, fz = level_weights(levels, p[:, 2])
+    it, ft = lower_corner(frame_coord(times, tw), nt)
+    plane = ny * nx
+    steps = [
+        (nz * plane if nt > 1 else 0),
+        (plane if nz > 1 else 0),
+        (nx if ny > 1 else 0),
+        (1 if nx > 1 else 0),
+    ]
+    offs = np.array(
+        [
+            a * steps[0] + b * steps[1] + c * steps[2] + d * steps[3]
+            for a in (0, 1)
+            for b in (0, 1)
+            for c in (0, 1)
+            for d in (0, 1)
+        ]
+    )
+    base = ((it * nz + iz) * ny + iy) * nx + ix
+    v = grid.ravel()[base[:, None] + offs[None, :]].reshape(-1, 2, 2, 2, 2)
+    v = v[..., 0] + (v[..., 1] - v[..., 0]) * fx.astype(np.float32)[:, None, None, None]
+    v = v[..., 0] + (v[..., 1] - v[..., 0]) * fy.astype(np.float32)[:, None, None]
+    v = v[..., 0] + (v[..., 1] - v[..., 0]) * fz.astype(np.float32)[:, None]
+    v = v[..., 0] + (v[..., 1] - v[..., 0]) * ft.astype(np.float32)
+    out: FloatArray = v.astype(np.float64)
+    return out
+
+
 def cell_centres(n: int, cell: float, origin: float = 0.0) -> FloatArray:
     """Centres ``(n,)`` m of ``n`` cells of ``cell`` m along an axis starting at ``origin``."""
     return np.asarray(origin + (np.arange(n) + 0.5) * cell, dtype=np.float64)
@@ -166,6 +209,7 @@ __all__: Sequence[str] = [
     "frame_coord",
     "level_weights",
     "lower_corner",
+    "sample_4d",
     "time_bracket",
     "wrap_time",
 ]

@@ -15,7 +15,7 @@ import pytest
 
 from quadgsl import QuadgslError
 from quadgsl.plume.field import Field, build_field, load_field
-from quadgsl.plume.fieldfile import checksum, field_scenario_hash, read_field_meta
+from quadgsl.plume.fieldfile import checksum, read_field_meta
 from quadgsl.plume.filaments import inlet_outlet_uniform_wind
 from quadgsl.scenario import parse_scenario
 
@@ -122,7 +122,10 @@ def test_bad_arrays_name_the_array(
             lambda m: m["grids"].update(conc_cell=0.0),
             "meta grids.conc_cell: expected positive finite",
         ),
-        (lambda m: m["grids"].pop("wind_cell"), "meta grids.wind_cell: expected a finite"),
+        (
+            lambda m: m["grids"].pop("wind_store_cell"),
+            "meta grids.wind_store_cell: expected a finite",
+        ),
         (lambda m: m.update(grids=[1, 2]), "meta grids: expected dict"),
         (lambda m: m.update(scenario_toml="size = 3"), "embedded scenario"),
         (lambda m: m.pop("scenario_hash"), "meta scenario_hash: None is not the hash"),
@@ -138,14 +141,20 @@ def test_bad_meta_names_the_key(
     _expect_error(tmp_path / "bad.npz", arrays, meta, match)
 
 
-def test_version_1_file_without_hash_is_read(tmp_path: Path, tiny: Path) -> None:
+@pytest.mark.parametrize("version", [1, 2])
+def test_old_format_files_are_refused_with_the_rebuild_command(
+    tmp_path: Path, tiny: Path, version: int
+) -> None:
     arrays, meta = _parts(tiny)
-    meta.pop("scenario_hash")
-    meta["version"] = 1
+    meta["version"] = version
     _write(tmp_path / "old.npz", arrays, meta)
-    f = load_field(tmp_path / "old.npz")
-    assert f.scenario_hash == f.scenario.content_hash()
-    assert field_scenario_hash(read_field_meta(tmp_path / "old.npz")) == f.scenario_hash
+    name = meta["scenario_name"]
+    for read in (load_field, read_field_meta):
+        with pytest.raises(QuadgslError) as exc:
+            read(tmp_path / "old.npz")
+        msg = str(exc.value)
+        assert "old.npz" in msg and f"format version {version}" in msg
+        assert f"rebuild with `quadgsl fields build {name}`" in msg
 
 
 def test_save_refuses_content_that_would_not_load(tmp_path: Path, tiny: Path) -> None:
