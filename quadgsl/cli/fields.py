@@ -52,6 +52,14 @@ def _add_build(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="skip the flow solver: uniform inlet-speed wind from inlet to outlet (quick looks)",
     )
+    b.add_argument(
+        "--source-fraction",
+        type=float,
+        default=0.0,
+        metavar="X",
+        help="mole fraction (0..1) of the gas in a fresh filament for its buoyancy: 0 (default) "
+        "= the filament's own ppm, 1 = a pure-gas release such as dry ice, which slumps",
+    )
     d = FIELD_DEFAULTS
     for name, what in (
         ("conc_cell", "concentration grid cell (m"),
@@ -265,6 +273,7 @@ def cmd_build(args: argparse.Namespace) -> int:
         conc_dt=args.conc_dt,
         wind_cell=args.wind_cell,
         wind_store_cell=args.wind_store_cell,
+        sim=dataclasses.replace(FieldParams().sim, source_fraction=args.source_fraction),
     )
     A.check_output(args.out, "--out", "file")
     sc = load_scenario(args.scenario)

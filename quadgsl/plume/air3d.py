@@ -5,9 +5,10 @@ and merged within :attr:`AirParams.merge` m, split the height into bands: band 0
 the lowest top sees every obstacle; band ``k`` above the ``k``-th group of tops sees only the
 obstacles taller than that group; the band above every top is unobstructed. Each band's flow is one
 2-D solve (:func:`quadgsl.plume.wind.solve_wind`, the same inlet signals in every band) with the
-obstacles present at its height, represented at the band's middle height; the floor band runs at the field's solver cell, the bands above at
-:attr:`AirParams.layer_cell`. Between the bands' representative heights the horizontal wind is
-linear in z (clamped below the lowest and above the highest).
+obstacles present at its height, represented at the band's middle height; the floor band runs at
+the field's solver cell, the bands above at :attr:`AirParams.layer_cell`. Between the bands'
+representative heights the horizontal wind is linear in z (clamped below the lowest and above the
+highest).
 
 The horizontal wind is multiplied by the floor boundary layer (:func:`boundary_factor`): a log law
 ``ln(1 + z/z0) / ln(1 + δ/z0)`` below the depth ``δ`` (1 above), normalised so that its mean over

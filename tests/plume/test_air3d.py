@@ -127,7 +127,8 @@ def test_wind_above_a_low_block_is_the_open_flow(layered, low_block: Scenario) -
 
 
 def test_gas_released_above_a_low_block_moves_with_the_wind_above_it(
-    layered, low_block: Scenario  # type: ignore[no-untyped-def]
+    layered,
+    low_block: Scenario,  # type: ignore[no-untyped-def]
 ) -> None:
     def drift(wind: object) -> float:
         model = FilamentModel(low_block, wind, np.random.default_rng(0), SimParams())  # type: ignore[arg-type]
