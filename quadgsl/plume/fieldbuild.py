@@ -52,10 +52,13 @@ class FieldParams:
     wind_dt: float = 0.5
     #: Stored wind cell (m) = the navigation grid (the wind barely varies within a cell).
     wind_store_cell: float = 0.5
-    #: Stored wind frame interval (s).
-    wind_store_dt: float = 1.0
-    #: Stored wind rounded to this (m/s): 5x below anemometer noise; halves the compressed size.
-    wind_quantum: float = 0.002
+    #: Stored wind frame interval (s): the inlet's signals have periods of 4-60 s and the wakes
+    #: shed at ~0.1 Hz, so 2 s frames (linear between them) keep them; the filaments see the
+    #: solver's 0.5 s frames.
+    wind_store_dt: float = 2.0
+    #: Stored wind rounded to this (m/s): 2.5x below the anemometer's noise (0.01 m/s); it
+    #: shrinks the compressed size (five levels of three components stay within the field budget).
+    wind_quantum: float = 0.004
     #: Filament snapshot interval (s) for drawing.
     snapshot_dt: float = 2.0
     #: Filaments kept per snapshot (a random subset beyond).

@@ -54,9 +54,10 @@ def test_shipped_fields_exist_for_shipped_scenarios_and_fit_the_budget():
         assert path.is_file(), name
         total += path.stat().st_size
         meta = load_field(path).meta
-        # built with the real flow solver at <= 0.1 m, from the scenario file as shipped
+        # built with the layered flow solver, its floor layer at <= 0.1 m, from the scenario
+        # file as shipped
         assert (
-            meta["wind_model"].startswith("quadgsl.plume.wind")
+            meta["wind_model"].startswith("quadgsl.plume.air3d")
             and meta["grids"]["wind_solver_cell"] <= 0.1
         )
         assert meta["scenario_toml"] == load_scenario(name).to_toml()
