@@ -75,9 +75,9 @@ def _expect_error(path: Path, arrays: Arrays, meta: Any, match: str) -> None:
 
 
 def test_shipped_and_built_fields_validate(tiny: Path) -> None:
-    assert load_field("lab").meta["version"] == 1  # shipped: version 1, hash from its TOML
+    assert load_field("lab").meta["version"] == 3  # shipped: rebuilt in format 3
     f = load_field(tiny)
-    assert f.meta["version"] == 2
+    assert f.meta["version"] == 3
     assert f.meta["scenario_hash"] == f.scenario.content_hash() == f.scenario_hash
 
 
