@@ -10,43 +10,15 @@ import numpy as np
 import pytest
 
 from quadgsl import QuadgslError
-from quadgsl.plume.field import build_field, load_field
+from quadgsl.plume.field import load_field
 from quadgsl.plume.fieldfile import checksum
-from quadgsl.plume.filaments import inlet_outlet_uniform_wind
-from quadgsl.scenario import parse_scenario
-
-TINY = """
-name = "s3tiny"
-size = [3.0, 2.0]
-height = 2.0
-duration_s = 6.0
-seed = 3
-[inlet]
-side = "west"
-[outlet]
-side = "east"
-[source]
-x = 1.0
-y = 1.0
-z = 0.3
-[starts]
-a = [2.5, 1.0]
-"""
-
-
-@pytest.fixture(scope="module")
-def tiny(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    sc = parse_scenario(TINY, "s3tiny.toml")
-    path = tmp_path_factory.mktemp("s3fields") / "s3tiny.npz"
-    build_field(sc, path, wind=inlet_outlet_uniform_wind(sc), progress=False, wind_model="uniform")
-    return path
 
 
 @pytest.mark.parametrize(
     "name, value, match",
     [
         ("conc_x", lambda a: a + 0.1, "conc_x: not the cell centres"),
-        ("conc_y", lambda a: a[:-1], "conc_y: 7 entries for 8 grid y cells"),
+        ("conc_y", lambda a: a[:-1], "conc_y: 11 entries for 12 grid y cells"),
         ("conc_z", lambda a: a[::-1].copy(), "conc_z: levels are not strictly increasing"),
         ("conc_z", lambda a: a + 5.0, r"conc_z: levels .* outside \[0, 2\]"),
         ("wind_z", lambda a: a[::-1].copy(), "wind_z: levels are not strictly increasing"),
@@ -57,9 +29,13 @@ def tiny(tmp_path_factory: pytest.TempPathFactory) -> Path:
     ],
 )
 def test_bad_format3_arrays_name_the_array(
-    tmp_path: Path, tiny: Path, name: str, value: Callable[[np.ndarray], np.ndarray], match: str
+    tmp_path: Path,
+    tiny_field: Path,
+    name: str,
+    value: Callable[[np.ndarray], np.ndarray],
+    match: str,
 ) -> None:
-    with np.load(tiny) as z:
+    with np.load(tiny_field) as z:
         arrays = {k: z[k] for k in z.files}
     meta = json.loads(arrays.pop("meta").tobytes())
     arrays[name] = value(arrays[name])
@@ -71,8 +47,8 @@ def test_bad_format3_arrays_name_the_array(
     assert "bad.npz" in str(exc.value)
 
 
-def test_a_given_2d_wind_is_stored_the_same_at_every_level(tiny: Path) -> None:
-    f = load_field(tiny)
+def test_a_given_2d_wind_is_stored_the_same_at_every_level(tiny_field: Path) -> None:
+    f = load_field(tiny_field)  # built with --uniform-wind
     pts = np.array([[1.5, 1.0, z] for z in (0.1, 0.6, 1.5)])
     w = f.wind(pts, 3.0)
     np.testing.assert_allclose(w, np.repeat(w[:1], 3, axis=0))
