@@ -102,15 +102,15 @@ class Layer:
 def _group_tops(tops: Sequence[float], merge: float, groups_max: int) -> list[float]:
     """The upper end of each group of sorted ``tops`` (merged within ``merge`` m, then the closest
     neighbours merged until at most ``groups_max`` groups remain)."""
+    if groups_max <= 0:
+        return []
     groups: list[list[float]] = []
     for t in sorted(tops):
         if groups and t - groups[-1][0] <= merge:
             groups[-1].append(t)
         else:
             groups.append([t])
-    while len(groups) > max(groups_max, 0):
-        if groups_max <= 0:
-            return []
+    while len(groups) > groups_max:
         gaps = [groups[i + 1][0] - groups[i][-1] for i in range(len(groups) - 1)]
         i = int(np.argmin(gaps))
         groups[i : i + 2] = [groups[i] + groups[i + 1]]
