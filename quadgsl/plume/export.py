@@ -53,34 +53,22 @@ class FieldCoords:
     wind_time: FloatArray
 
 
-def _centres(arrays: dict[str, Any], name: str, n: int, cell: float) -> FloatArray:
-    """The stored coordinate vector ``name``, else the cell centres ``(i + 0.5)·cell``."""
-    if name in arrays:
-        return np.asarray(arrays[name], np.float64)
-    return ((np.arange(n) + 0.5) * cell).astype(np.float64)
-
-
 def _coords(field: tuple[dict[str, Any], dict[str, Any]]) -> FieldCoords:
-    """The coordinates of a field's ``(arrays, meta)``, from its stored vectors when it has them."""
-    arrays, meta = field
-    grids = meta["grids"]
-    conc = arrays["conc"]
-    u = arrays["wind_u"]
-    cc = float(grids["conc_cell"])
-    wc = float(grids.get("wind_store_cell", grids.get("wind_cell")))
-    z = arrays["conc_z"] if "conc_z" in arrays else arrays["zs"]
-    wind_z = None
-    if u.ndim == 4:
-        wind_z = np.asarray(arrays["wind_z"], np.float64)
+    """The coordinates of a field's ``(arrays, meta)``: the vectors a format-3 file stores."""
+    arrays, _meta = field
+
+    def vec(name: str) -> FloatArray:
+        return np.asarray(arrays[name], np.float64)
+
     return FieldCoords(
-        x=_centres(arrays, "conc_x", conc.shape[-1], cc),
-        y=_centres(arrays, "conc_y", conc.shape[-2], cc),
-        z=np.asarray(z, np.float64),
-        time=np.asarray(arrays["conc_times"], np.float64),
-        wind_x=_centres(arrays, "wind_x", u.shape[-1], wc),
-        wind_y=_centres(arrays, "wind_y", u.shape[-2], wc),
-        wind_z=wind_z,
-        wind_time=np.asarray(arrays["wind_times"], np.float64),
+        x=vec("conc_x"),
+        y=vec("conc_y"),
+        z=vec("conc_z"),
+        time=vec("conc_times"),
+        wind_x=vec("wind_x"),
+        wind_y=vec("wind_y"),
+        wind_z=vec("wind_z") if arrays["wind_u"].ndim == 4 else None,
+        wind_time=vec("wind_times"),
     )
 
 

@@ -61,12 +61,13 @@ def test_zarr_export_reads_back_with_xarray(tiny_field, tmp_path):
         _check(ds, load_field(tiny_field))
 
 
-def test_coords_follow_the_cell_centre_rule_without_stored_vectors(tiny_field):
+def test_stored_coords_follow_the_cell_centre_rule(tiny_field):
     arrays, meta = read_field_file(tiny_field)
-    arrays = {k: v for k, v in arrays.items() if not k.endswith(("_x", "_y", "_z"))}
     c = _coords((arrays, meta))
     cell = float(meta["grids"]["conc_cell"])
+    wcell = float(meta["grids"]["wind_store_cell"])
     assert c.x[0] == pytest.approx(0.5 * cell) and np.allclose(np.diff(c.x), cell)
+    assert c.wind_y[0] == pytest.approx(0.5 * wcell) and np.allclose(np.diff(c.wind_y), wcell)
     assert len(c.x) == arrays["conc"].shape[-1] and len(c.wind_y) == arrays["wind_u"].shape[-2]
 
 
