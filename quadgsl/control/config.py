@@ -48,7 +48,7 @@ class GaitConfig(Section):
 
     _prefix = "gait"
     period: float = param(
-        0.30,
+        0.50,
         0.15,
         1.0,
         "full gait cycle (s); 0.3 s = 0.15 s swing at duty 0.5 (CHAMP 0.25+0.25 s, Pupper swing "
@@ -61,7 +61,7 @@ class GaitConfig(Section):
         "stance fraction of the cycle; 0.5 = a pure trot (two feet always on the ground)",
     )
     swing_height: float = param(
-        0.04,
+        0.03,
         0.0,
         0.08,
         "swing apex above the stance line (m); 4 cm clears the 3 cm default bumps (CHAMP 0.04 m)",

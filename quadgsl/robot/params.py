@@ -28,10 +28,12 @@ def leg_signs(leg: str) -> tuple[float, float]:
 
 @dataclass(frozen=True)
 class ServoParams:
-    """A 30 kg·cm-class hobby servo (e.g. DS3230/DS3235 class) as a MuJoCo position actuator.
+    """A 30 kg·cm-class hobby servo (e.g. DS3230/DS3235 class) as a MuJoCo position actuator,
+    with the DC-motor constants behind it (:mod:`quadgsl.robot.servo_power`).
 
     Sources: docs/references.md (open_duck_mini_v2 identified STS3215 values kp 6.55, ±3.57 N·m,
-    damping 0.65, frictionloss 0.083, armature 0.027; Pupper: kp 300, 3.0 N·m, damping ~1.05).
+    damping 0.65, frictionloss 0.083, armature 0.027; Pupper: kp 300, 3.0 N·m, damping ~1.05);
+    the motor constants and their derivation are in docs/body.md (*Servo and energetics*).
     """
 
     #: Stall torque 30 kg·cm = 2.94 N·m (data-sheet class of the 20–35 kg·cm servos; Pupper: 3 N·m).
@@ -41,13 +43,31 @@ class ServoParams:
     #: footfall does not saturate the torque limit at once (saturation error 0.12 rad).
     kp: float = 25.0
     #: Passive joint damping (back-EMF): stall torque / no-load speed ≈ 2.94 N·m / 7 rad/s
-    #: (0.15 s/60°) ≈ 0.42; the same order as open_duck's identified 0.65.
+    #: (0.15 s/60°) ≈ 0.42; the same order as open_duck's identified 0.65. For a DC motor it is
+    #: η K² / R (output-referred back-EMF constant K, winding resistance R, gear efficiency η).
     damping: float = 0.45
-    #: Reflected rotor inertia (gear ratio ~300): open_duck identified 0.027 for a similar servo;
-    #: rounded down for the lighter gear train. Also keeps the stiff loop stable at dt = 2 ms.
-    armature: float = 0.02
     #: Gear-train dry friction: about open_duck's identified 0.083.
     frictionloss: float = 0.08
+    #: Gear ratio of the servo's spur train (motor turns per output turn): the 20–35 kg·cm class
+    #: runs a ~15 000 rpm (at 7 V) can motor down to ~0.15 s/60° (6.5 rad/s), i.e. ~1:250–1:350
+    #: (Feetech STS3215: 1:345).
+    gear_ratio: float = 300.0
+    #: Rotor inertia of the servo's motor (kg·m²): a 130-size iron-core rotor of ~8 g at ~5.5 mm
+    #: radius, J ≈ m r² / 2 ≈ 1.1e-7 kg·m² (coreless 16 mm rotors: 0.5–1 g·cm²).
+    rotor_inertia: float = 1.1e-7
+    #: Lumped efficiency of the gear train at stall: stall torque / (K · stall current) of the
+    #: Feetech STS3215 data sheet (2.94 N·m, 12 V, 0.222 s/60°, 2.7 A → 0.43).
+    gear_efficiency: float = 0.43
+    #: Supply voltage (V): the 2S LiPo in the trunk, 7.4 V nominal; it fixes K = V / no-load
+    #: speed and hence the currents (not the power estimate, which needs only η and the damping).
+    supply_voltage: float = 7.4
+
+    @property
+    def armature(self) -> float:
+        """Reflected rotor inertia (kg·m²) = rotor inertia × gear ratio² (MuJoCo joint armature;
+        1.1e-7 × 300² ≈ 0.0099). open_duck identified 0.027 for the STS3215, which lumps in the
+        gear-train inertia and the servo's own position-loop dynamics."""
+        return self.rotor_inertia * self.gear_ratio**2
 
 
 @dataclass(frozen=True)

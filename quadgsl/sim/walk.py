@@ -32,6 +32,7 @@ from quadgsl import QuadgslError
 from quadgsl.control.config import ControllerConfig
 from quadgsl.control.controller import Controller, RobotState, check_command
 from quadgsl.robot.world import World, build_world
+from quadgsl.sim.walk_energy import EnergyMeter
 from quadgsl.sim.walk_log import LOG_FIELDS, WalkLog, record_period
 from quadgsl.sim.walk_metrics import WalkResult, walk_metrics
 from quadgsl.terrain.spec import TerrainSpec
@@ -155,6 +156,9 @@ class Walker:
         self._log_power_slip = bool(params.log_power_slip)
         self._ground_top_of: tuple = (None, None)  # (terrain, upper bound of its ground height)
         self.log = WalkLog(log_capacity)
+        self.energy = EnergyMeter(world, world.params.servo, self._dof, self._act, log_capacity)
+        if self._log_power_slip:  # the energetics average every physics step of a period
+            self._mj_step = self.energy.stepping(mujoco.mj_step)
         self._warn0 = 0
         self.reset_log()
 
@@ -170,6 +174,7 @@ class Walker:
         self.steps = 0
         self.fallen = False
         self.log.n = 0
+        self.energy.clear()
         self._feet_prev = self._rec[2].copy()
         self._contact_prev = self._rec[3].copy()
         self._warn0 = self._warnings()
@@ -246,6 +251,8 @@ class Walker:
             self._contact_prev,
             dt,
         )
+        if self._log_power_slip:
+            self.energy.record(log.n)
         log.n += 1
         if n % self.params.check_every == 0:
             self.check()
@@ -444,4 +451,5 @@ def run_walk(
         "video": str(video) if video else None,
         **metrics,
     }
-    return WalkResult(metrics=metrics, logs=walker.log.as_dict())
+    logs = {**walker.log.as_dict(), **walker.energy.as_dict(walker.log.n)}
+    return WalkResult(metrics=metrics, logs=logs)

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from quadgsl import QuadgslError
+from quadgsl.robot.params import JOINT_KINDS
 
 if TYPE_CHECKING:  # annotations only: quadgsl.sim.walk imports this module
     from quadgsl.sim.walk import Walker
@@ -28,10 +29,16 @@ class WalkResult:
     ``tracking_error`` (|achieved − commanded| / |commanded|, same weighting; absolute when the
     command is zero), ``roll_rms_deg``, ``pitch_rms_deg``, ``tilt_rms_deg`` (sqrt of the sum of the
     two mean squares), ``fell``, ``fall_time`` (s or None), ``distance_m`` (trunk path length in the
-    horizontal plane, sampled at 10 Hz), ``displacement_m`` (net, start to end), ``mech_power_w``
-    (mean of Σ|τ·ω|; None with ``WalkParams(log_power_slip=False)``), ``cost_of_transport``
-    (energy / (m g distance), None below 0.2 m),
-    ``foot_slip`` (mean slip speed of contact feet, m/s), ``controller_hz``, ``physics_dt``.
+    horizontal plane, sampled at 10 Hz), ``displacement_m`` (net, start to end), and the
+    energetics (:mod:`quadgsl.sim.walk_energy`; None with ``WalkParams(log_power_slip=False)``):
+    ``mech_power_w`` (mean positive mechanical power Σ max(0, τ_net·ω), τ_net = actuator +
+    damping + friction loss), ``cost_of_transport`` (mechanical: mech energy / (m g distance),
+    None below ``min_cot_distance``), ``electrical_power_w`` and ``electrical_cot`` (the servos'
+    DC-motor estimate, :mod:`quadgsl.robot.servo_power`), ``abs_actuator_power_w`` (mean of
+    Σ|τ_a·ω| over the actuator forces alone: counts the power burnt in the damping too, not a
+    mechanical power), ``saturation`` and ``saturation_abduction|hip|knee`` (fraction of servo
+    samples at the torque limit, all 12 and per joint kind), ``foot_slip`` (mean slip speed of
+    contact feet, m/s), ``controller_hz``, ``physics_dt``.
     """
 
     metrics: dict[str, Any]
@@ -74,15 +81,10 @@ def walk_metrics(
     stride = max(1, int(round(0.1 / walker.dt)))
     xs, ys = x[sel][::stride], y[sel][::stride]
     dist = float(np.hypot(np.diff(xs), np.diff(ys)).sum()) if len(xs) > 1 else 0.0
-    pw = log.column("power")[sel]
-    power = float(np.nanmean(pw)) if np.isfinite(pw).any() else None
     dur = float(t[sel][-1] - t[sel][0]) if sel.sum() > 1 else 0.0
-    mass = float(walker.world.params.total_mass)
-    cot = (
-        power * dur / (mass * 9.81 * dist)
-        if power is not None and dist >= walker.params.min_cot_distance
-        else None
-    )
+    weight = float(walker.world.params.total_mass) * 9.81
+    moving = dist >= walker.params.min_cot_distance
+    energy = _energetics(walker, sel, dur, weight * dist if moving else None)
     slips = log.column("slip")[sel]
     slip = float(np.nanmean(slips)) if np.isfinite(slips).any() else None
     fall_time = None
@@ -104,10 +106,41 @@ def walk_metrics(
         "fall_time": fall_time,
         "distance_m": dist,
         "displacement_m": float(math.hypot(x[-1] - x[0], y[-1] - y[0])),
-        "mech_power_w": power,
-        "cost_of_transport": cot,
+        **energy,
         "foot_slip": slip,
         "controller_hz": 1.0 / walker.dt,
         "physics_dt": float(walker.world.timestep),
         "startup_s": startup_s,
     }
+
+
+def _mean(col: np.ndarray) -> float | None:
+    """Mean of the finite entries, None when there is none."""
+    return float(np.nanmean(col)) if np.isfinite(col).any() else None
+
+
+def _energetics(
+    walker: Walker, sel: np.ndarray, dur: float, weight_distance: float | None
+) -> dict[str, Any]:
+    """The energy metrics (:class:`WalkResult`) over the rows ``sel``; ``weight_distance`` (N·m)
+    divides the energies into costs of transport (None: not moving far enough)."""
+    n = walker.log.n
+    mech = _mean(walker.energy.column("mech_power", n)[sel])
+    elec = _mean(walker.energy.column("elec_power", n)[sel])
+
+    def cot(power: float | None) -> float | None:
+        return power * dur / weight_distance if power is not None and weight_distance else None
+
+    out: dict[str, Any] = {
+        "mech_power_w": mech,
+        "cost_of_transport": cot(mech),
+        "electrical_power_w": elec,
+        "electrical_cot": cot(elec),
+        "abs_actuator_power_w": _mean(walker.log.column("power")[sel]),
+    }
+    kinds = [_mean(walker.energy.column(f"sat_{k}", n)[sel]) for k in JOINT_KINDS]
+    known = [k for k in kinds if k is not None]
+    out["saturation"] = float(np.mean(known)) if len(known) == len(kinds) else None
+    for k, v in zip(JOINT_KINDS, kinds, strict=True):
+        out[f"saturation_{k}"] = v
+    return out
