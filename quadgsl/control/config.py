@@ -51,8 +51,9 @@ class GaitConfig(Section):
         0.50,
         0.15,
         1.0,
-        "full gait cycle (s); 0.3 s = 0.15 s swing at duty 0.5 (CHAMP 0.25+0.25 s, Pupper swing "
-        "0.15 s): a 0.2 m/s trot then needs only 1.5 cm half-strides",
+        "full gait cycle (s); 0.5 s = 0.25 s swing at duty 0.5 (CHAMP 0.25+0.25 s): the servos "
+        "(no-load speed 6.5 rad/s) follow that swing with 6 % of samples at the torque limit at "
+        "0.2 m/s (0.3 s: 42 %); a 0.2 m/s trot needs 2.5 cm half-strides",
     )
     duty: float = param(
         0.5,
@@ -64,7 +65,8 @@ class GaitConfig(Section):
         0.03,
         0.0,
         0.08,
-        "swing apex above the stance line (m); 4 cm clears the 3 cm default bumps (CHAMP 0.04 m)",
+        "swing apex above the stance line (m); 3 cm = the default bump height, walked without a "
+        "fall on rough ground; 4 cm lifts the knee saturation at 0.2 m/s from 13 % to 19 %",
     )
     body_height: float = param(
         0.17,
@@ -224,13 +226,14 @@ class BodyPIDConfig(Section):
         "learning gain of the gait-phase-indexed repetitive feedforward on roll and pitch "
         "(fraction of the tilt error added to the table each gait cycle; 0 = off), active with "
         "the still weight of pitch_schedule_vx: it cancels the trot's periodic tilt (pitch at "
-        "twice the gait frequency, 4-8 Hz, that the PID leaves); 0.1-0.4 work alike",
+        "twice the gait frequency, 4 Hz at the 0.5 s period, that the PID leaves); 0.1-0.4 work "
+        "alike",
     )
     repetitive_bins: int = param(
         30,
         4,
         200,
-        "phase bins of that table over one gait period; 30 = one per 10 ms control period",
+        "phase bins of that table over one gait period; 30 = one per 17 ms at the 0.5 s period",
     )
     repetitive_lead: float = param(
         0.12,
@@ -245,7 +248,7 @@ class BodyPIDConfig(Section):
         0.5,
         1.0,
         "factor applied to a table entry at each update (once per gait cycle; 1 = never forget): "
-        "0.98 forgets the terrain's non-periodic part in ~50 cycles (15 s)",
+        "0.98 forgets the terrain's non-periodic part in ~50 cycles (25 s)",
     )
     repetitive_limit: float = param(
         0.05,
