@@ -54,7 +54,7 @@ WALK_OBJECTIVES: dict[str, tuple[str, str]] = {
     "roll_rms_deg": ("minimize", "RMS trunk roll (deg)"),
     "pitch_rms_deg": ("minimize", "RMS trunk pitch (deg)"),
     "cost_of_transport": ("minimize", "mechanical cost of transport E / (m g d)"),
-    "mech_power_w": ("minimize", "mean mechanical power sum |tau omega| (W)"),
+    "mech_power_w": ("minimize", "mean positive net joint power sum max(0, tau omega) (W)"),
     "foot_slip": ("minimize", "mean slip speed of the feet in contact (m/s)"),
 }
 
