@@ -68,3 +68,13 @@ def test_model_carries_the_reflected_inertia():
     m = build_world(params=p).model
     dofs = m.jnt_dofadr[1:]
     np.testing.assert_allclose(m.dof_armature[dofs], p.servo.armature)
+
+
+def test_stand_alone_scene_has_the_same_servo_joints():
+    from quadgsl.robot.model import SCENE_XML, load_scene_model
+
+    s = load_scene_model(SCENE_XML)
+    dofs = s.jnt_dofadr[1:]
+    np.testing.assert_allclose(s.dof_armature[dofs], SERVO.armature)
+    np.testing.assert_allclose(s.dof_damping[dofs], SERVO.damping)
+    np.testing.assert_allclose(s.dof_frictionloss[dofs], SERVO.frictionloss)

@@ -12,7 +12,7 @@
   <default>
     <default class="quadgsl_servo">
       <!-- Servo model (30 kg·cm class): back-EMF damping, reflected rotor inertia, gear friction. -->
-      <joint type="hinge" damping="0.45" armature="0.02" frictionloss="0.08"/>
+      <joint type="hinge" damping="0.45" armature="0.0099" frictionloss="0.08"/>
       <!-- Position servo: kp and the stall-torque limit; ctrlrange = the joint range. -->
       <position kp="25" forcerange="-2.94 2.94" inheritrange="1"/>
       <default class="abduction">
