@@ -79,6 +79,9 @@ class WalkParams:
     #: Log the mechanical power and foot slip every control period (False: those columns are NaN,
     #: saving ~10 µs per period for long missions that only need the pose).
     log_power_slip: bool = True
+    #: Energetics from every physics step of a control period (exact, ~+10 µs per period) instead
+    #: of one step per period at an evenly cycling phase (the same means over a walk).
+    energy_every_step: bool = False
     #: Longest walk run_walk accepts (s): bounds the preallocated log (12 floats per 10 ms).
     max_seconds: float = 3600.0
     #: Video frame rate (fps) and size (px).
@@ -157,8 +160,10 @@ class Walker:
         self._ground_top_of: tuple = (None, None)  # (terrain, upper bound of its ground height)
         self.log = WalkLog(log_capacity)
         self.energy = EnergyMeter(world, world.params.servo, self._dof, self._act, log_capacity)
-        if self._log_power_slip:  # the energetics average every physics step of a period
-            self._mj_step = self.energy.stepping(mujoco.mj_step)
+        if self._log_power_slip:  # the energetics sample the physics steps within a period
+            self._mj_step = self.energy.stepping(
+                mujoco.mj_step, self.substeps, params.energy_every_step
+            )
         self._warn0 = 0
         self.reset_log()
 

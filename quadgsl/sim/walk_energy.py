@@ -1,8 +1,9 @@
 """The walker's energy log: per control period, the mechanical and electrical power of the 12
 servos and which of them sit at their torque limit (:class:`EnergyMeter`).
 
-Columns (:data:`ENERGY_FIELDS`), each the mean over the physics steps of the period (the walk
-log's ``power`` column samples the last step only):
+Columns (:data:`ENERGY_FIELDS`), from the physics steps of the period (:class:`EnergyMeter`: all
+of them, or one at an evenly cycling phase; the walk log's ``power`` column samples the last step
+only):
 
 * ``mech_power`` (W): ``Σ max(0, τ_net ω)`` over the 12 joints, ``τ_net`` the net joint torque
   = actuator force + passive force (the joint damping that stands in for the motor's back-EMF,
@@ -18,6 +19,7 @@ NaN in every column when the walker does not log power (``WalkParams(log_power_s
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any
 
@@ -34,6 +36,9 @@ ENERGY_FIELDS = ("mech_power", "elec_power") + tuple(f"sat_{k}" for k in JOINT_K
 _COL = {n: i for i, n in enumerate(ENERGY_FIELDS)}
 #: Relative margin under the force limit that counts as "at the limit" (MuJoCo clips exactly).
 _SAT_MARGIN = 1e-9
+
+#: Advance per period (the golden ratio's fractional part) of the sampled step's phase.
+_PHASE_STEP = (math.sqrt(5.0) - 1.0) / 2.0
 
 _positive_power = jit(positive_power)
 _electrical_power = jit(servo_electrical_power)
@@ -90,10 +95,14 @@ class EnergyMeter:
     """The energy table ``buf (capacity, len(ENERGY_FIELDS))`` of a walker, row ``k`` for the
     walk log's row ``k``: the mean over the physics steps of that control period.
 
-    ``stepping(mj_step)`` wraps MuJoCo's step so that every physics step adds its values to the
-    running sums (the servo's torque and speed change within a control period: sampling its last
-    step alone reads about 20 % less power and a quarter of the hip saturation); :meth:`record`
-    writes the mean of the sums into row ``n`` and starts the next period.
+    ``stepping(mj_step, substeps)`` wraps MuJoCo's step so that physics steps add their values to
+    running sums, and :meth:`record` writes the mean of the sums into row ``n`` and starts the next
+    period. The servo's torque and speed change within a control period (sampling its last step
+    alone reads 25 % less power and a fifth of the hip saturation), so either every step is added
+    (``every_step=True``: exact, one compiled call per step) or one step per period whose index
+    within the period advances by the golden ratio from period to period: it visits every
+    phase of the period evenly and never locks onto a periodic gait, so means over many periods
+    equal the every-step means (a row alone is one sample).
     """
 
     def __init__(
@@ -119,7 +128,8 @@ class EnergyMeter:
         self._nf = len(frictional)
         self._net = np.zeros(self._vel.shape[0])
         self._sums = np.zeros(len(ENERGY_FIELDS))
-        self._count = 0
+        self._count = self._period = self._k = self._sample = 0
+        self._substeps = 1
         self._servo = np.array([servo.force_limit, servo.damping, servo.gear_efficiency], float)
 
     def add(self) -> None:
@@ -138,20 +148,41 @@ class EnergyMeter:
         )
         self._count += 1
 
-    def stepping(self, mj_step: Callable[..., None]) -> Callable[..., None]:
-        """``mj_step(m, d, nstep=1)`` that calls :meth:`add` after every physics step."""
+    def stepping(
+        self, mj_step: Callable[..., None], substeps: int, every_step: bool = False
+    ) -> Callable[..., None]:
+        """``mj_step(m, d, nstep=1)`` that adds the energy values of the physics steps to the
+        running sums: of every step (``every_step``), or of one step per control period of
+        ``substeps`` steps, its index within the period advancing by the golden ratio each period
+        (class docstring)."""
         add = self.add
+        self._substeps = int(substeps)
+        if every_step:
 
-        def step(m: Any, d: Any, nstep: int = 1) -> None:
-            for _ in range(nstep):
-                mj_step(m, d)
+            def step_all(m: Any, d: Any, nstep: int = 1) -> None:
+                for _ in range(nstep):
+                    mj_step(m, d)
+                    add()
+
+            return step_all
+
+        def step_sampled(m: Any, d: Any, nstep: int = 1) -> None:
+            k, s = self._k, self._sample
+            if k <= s < k + nstep:
+                first = s - k + 1
+                mj_step(m, d, first)
                 add()
+                if nstep > first:
+                    mj_step(m, d, nstep - first)
+            else:
+                mj_step(m, d, nstep)
+            self._k = k + nstep
 
-        return step
+        return step_sampled
 
     def record(self, n: int) -> None:
         """Write the mean of the running sums into row ``n`` (the table grows when needed; NaN
-        when no step was added) and reset the sums."""
+        when no step was added) and start the next period."""
         while n >= len(self.buf):
             self.buf = np.concatenate([self.buf, np.full_like(self.buf, np.nan)])
         if self._count:
@@ -160,12 +191,15 @@ class EnergyMeter:
             self.buf[n] = np.nan
         self._sums[:] = 0.0
         self._count = 0
+        self._period += 1
+        self._k = 0
+        self._sample = int((self._period * _PHASE_STEP) % 1.0 * self._substeps)
 
     def clear(self) -> None:
-        """Mark every row as not measured (NaN) and reset the running sums."""
+        """Mark every row as not measured (NaN) and restart the sums and the sampled phase."""
         self.buf[:] = np.nan
         self._sums[:] = 0.0
-        self._count = 0
+        self._count = self._period = self._k = self._sample = 0
 
     def column(self, name: str, n: int) -> np.ndarray:
         """The first ``n`` rows of column ``name`` (a view)."""

@@ -55,7 +55,7 @@ def test_energy_row_is_the_mean_over_the_physics_steps():
     d, m = world.data, world.model
     meter = EnergyMeter(world, SERVO, walker._dof, walker._act, 4)
     act, dof = walker._act, walker._dof
-    step = meter.stepping(mujoco.mj_step)
+    step = meter.stepping(mujoco.mj_step, walker.substeps, every_step=True)
     expected = []
     for _ in range(3):
         step(m, d)
@@ -68,6 +68,33 @@ def test_energy_row_is_the_mean_over_the_physics_steps():
     assert meter.column("mech_power", 1)[0] == pytest.approx(np.mean(expected))
     # the robot's only passive force is the servo damping (the electrical model's back-EMF)
     np.testing.assert_array_equal(d.qfrc_passive[dof], d.qfrc_damper[dof])
+
+
+def test_sampled_step_per_period_gives_the_every_step_means():
+    """One physics step per control period at a golden-ratio phase: the same trajectory and, over
+    a walk, the same means as every step (within 3 % / 1 point of saturation)."""
+    runs = [
+        run_walk("flat", (0.2, 0.0, 0.0), 6.0, 0, params=WalkParams(energy_every_step=every))
+        for every in (True, False)
+    ]
+    exact, sampled = (r.metrics for r in runs)
+    np.testing.assert_array_equal(runs[0].logs["x"], runs[1].logs["x"])
+    for k in ("mech_power_w", "electrical_power_w"):
+        assert sampled[k] == pytest.approx(exact[k], rel=0.03)
+    for k in ("saturation", "saturation_hip", "saturation_knee"):
+        assert abs(sampled[k] - exact[k]) < 0.01
+
+
+def test_sampled_phase_visits_every_step_of_the_period():
+    world = build_world()
+    walker = Walker(world)
+    meter = walker.energy
+    seen = []
+    for _ in range(40):
+        seen.append(meter._sample)
+        walker.step((0.0, 0.0, 0.0))
+    assert set(seen) == set(range(walker.substeps))
+    assert max(np.bincount(seen)) - min(np.bincount(seen)) <= 2
 
 
 def test_walk_metrics_report_the_energetics():
