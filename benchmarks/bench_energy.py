@@ -85,6 +85,38 @@ def _fmt(v, spec: str) -> str:
     return "—" if v is None else format(v, spec)
 
 
+def _table(res: list, robots: list[str], terrains: list[str]) -> dict[str, dict]:
+    """Print the mean metrics per robot, terrain and command; return them by robot/cmd/terrain."""
+    summary: dict[str, dict] = {}
+    print(
+        f"{'robot':11s} {'command':8s} {'terrain':6s} {'speed':>5s} {'P_mech':>6s} {'CoT_m':>5s} "
+        f"{'P_el':>5s} {'CoT_el':>6s} {'Σ|τω|':>5s} {'sat':>5s} {'abd':>5s} {'hip':>5s} "
+        f"{'knee':>5s} falls"
+    )
+    for r in robots:
+        for t in terrains:
+            for c in COMMANDS:
+                rows = [m for (rr, cc, tt, _, m) in res if (rr, cc, tt) == (r, c, t)]
+                s = {
+                    k: (mean(v) if (v := [m[k] for m in rows if m[k] is not None]) else None)
+                    for k in METRICS
+                }
+                s["falls"] = sum(m["fell"] for m in rows)
+                s["runs"] = len(rows)
+                summary[f"{r}/{c}/{t}"] = s
+                print(
+                    f"{r:11s} {c:8s} {t:6s} {_fmt(s['speed_ratio'], '5.3f')} "
+                    f"{_fmt(s['mech_power_w'], '6.1f')} {_fmt(s['cost_of_transport'], '5.2f')} "
+                    f"{_fmt(s['electrical_power_w'], '5.1f')} {_fmt(s['electrical_cot'], '6.2f')} "
+                    f"{_fmt(s['abs_actuator_power_w'], '5.1f')} {_fmt(s['saturation'], '5.3f')} "
+                    + " ".join(
+                        _fmt(s[f"saturation_{k}"], "5.3f") for k in ("abduction", "hip", "knee")
+                    )
+                    + f" {s['falls']}/{s['runs']}"
+                )
+    return summary
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -118,33 +150,7 @@ def main(argv=None) -> int:
     with ProcessPoolExecutor(max_workers=args.workers, mp_context=mp.get_context("spawn")) as ex:
         res = list(ex.map(_one, jobs))
     wall = time.perf_counter() - t0
-    summary: dict[str, dict] = {}
-    print(
-        f"{'robot':11s} {'command':8s} {'terrain':6s} {'speed':>5s} {'P_mech':>6s} {'CoT_m':>5s} "
-        f"{'P_el':>5s} {'CoT_el':>6s} {'Σ|τω|':>5s} {'sat':>5s} {'abd':>5s} {'hip':>5s} "
-        f"{'knee':>5s} falls"
-    )
-    for r in robots:
-        for t in terrains:
-            for c in COMMANDS:
-                rows = [m for (rr, cc, tt, _, m) in res if (rr, cc, tt) == (r, c, t)]
-                s = {
-                    k: (mean(v) if (v := [m[k] for m in rows if m[k] is not None]) else None)
-                    for k in METRICS
-                }
-                s["falls"] = sum(m["fell"] for m in rows)
-                s["runs"] = len(rows)
-                summary[f"{r}/{c}/{t}"] = s
-                print(
-                    f"{r:11s} {c:8s} {t:6s} {_fmt(s['speed_ratio'], '5.3f')} "
-                    f"{_fmt(s['mech_power_w'], '6.1f')} {_fmt(s['cost_of_transport'], '5.2f')} "
-                    f"{_fmt(s['electrical_power_w'], '5.1f')} {_fmt(s['electrical_cot'], '6.2f')} "
-                    f"{_fmt(s['abs_actuator_power_w'], '5.1f')} {_fmt(s['saturation'], '5.3f')} "
-                    + " ".join(
-                        _fmt(s[f"saturation_{k}"], "5.3f") for k in ("abduction", "hip", "knee")
-                    )
-                    + f" {s['falls']}/{s['runs']}"
-                )
+    summary = _table(res, robots, terrains)
     print(
         f"{len(jobs)} walks of {args.seconds:.0f} s in {wall:.0f} s wall ({args.workers} workers)"
     )
