@@ -381,11 +381,11 @@ def test_enqueue_defaults_starts_from_the_shipped_point(
     ok = {"fell": 0, "tracking_error": 0.1}
     monkeypatch.setattr(tune_trial, "run_one", _fake_run_one({0: ok}))
     spec = TuneSpec.from_args(["body.kp=1.5:2", "gait.period"], ["tracking_error"], seeds="0")
-    assert spec.default_point() == {"body.kp": 1.5, "gait.period": 0.3}  # kp clipped into range
+    assert spec.default_point() == {"body.kp": 1.5, "gait.period": 0.5}  # kp clipped into range
     url = f"sqlite:///{tmp_path / 'd.db'}"
     T.run_tune(spec, "d", 2, storage=url, progress=False, enqueue_defaults=True)
     first, second = _study("d", url).trials
-    assert first.params == {"body.kp": 1.5, "gait.period": 0.3}
+    assert first.params == {"body.kp": 1.5, "gait.period": 0.5}
     assert first.user_attrs["defaults"] is True and "defaults" not in second.user_attrs
 
 
