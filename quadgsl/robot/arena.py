@@ -21,7 +21,7 @@ from quadgsl.terrain.spec import TerrainSpec
 class ArenaParams:
     """Simulation and look of the arena."""
 
-    #: Physics step (s): 2 ms keeps the kp-25 servos with 0.02 armature stable and accurate.
+    #: Physics step (s): 2 ms keeps the kp-25 servos with their ~0.01 armature stable and accurate.
     timestep: float = 0.002
     #: Euler with MuJoCo's implicit joint damping (eulerdamp on): the servos' only velocity term is
     #: the joint damping (the position actuators have no kv), so this is the same integration as

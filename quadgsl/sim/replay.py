@@ -85,7 +85,13 @@ def params_from_dict(d: dict[str, Any]) -> RobotParams:
     kw: dict[str, Any] = {
         k: tuple(v) if isinstance(v, list) else v for k, v in d.items() if k != "servo"
     }
-    return RobotParams(**kw, servo=ServoParams(**d["servo"]))
+    servo = dict(d["servo"])
+    armature = servo.pop("armature", None)  # a log that stored the armature, not the rotor inertia
+    if armature is not None:
+        servo.setdefault(
+            "rotor_inertia", float(armature) / float(servo.get("gear_ratio", 300)) ** 2
+        )
+    return RobotParams(**kw, servo=ServoParams(**servo))
 
 
 def world_meta(

@@ -34,6 +34,7 @@ from quadgsl.control.controller import Controller, RobotState, check_command
 from quadgsl.robot.params import DEFAULT_PARAMS, RobotParams
 from quadgsl.robot.world import World, build_world
 from quadgsl.sim.replay import replay_arrays, walk_recorder
+from quadgsl.sim.walk_energy import EnergyMeter
 from quadgsl.sim.walk_log import LOG_FIELDS, WalkLog, record_period
 from quadgsl.sim.walk_metrics import WalkResult, walk_metrics
 from quadgsl.terrain.spec import TerrainSpec
@@ -80,6 +81,9 @@ class WalkParams:
     #: Log the mechanical power and foot slip every control period (False: those columns are NaN,
     #: saving ~10 µs per period for long missions that only need the pose).
     log_power_slip: bool = True
+    #: Energetics from every physics step of a control period (exact, ~+10 µs per period) instead
+    #: of one step per period at an evenly cycling phase (the same means over a walk).
+    energy_every_step: bool = False
     #: Longest walk run_walk accepts (s): bounds the preallocated log (12 floats per 10 ms).
     max_seconds: float = 3600.0
     #: Video frame rate (fps) and size (px).
@@ -159,6 +163,11 @@ class Walker:
         self.log = WalkLog(log_capacity)
         #: an optional replay recorder (quadgsl.sim.replay.RunRecorder), ticked once per period
         self.recorder: Any = None
+        self.energy = EnergyMeter(world, world.params.servo, self._dof, self._act, log_capacity)
+        if self._log_power_slip:  # the energetics sample the physics steps within a period
+            self._mj_step = self.energy.stepping(
+                mujoco.mj_step, self.substeps, params.energy_every_step
+            )
         self._warn0 = 0
         self.reset_log()
 
@@ -174,6 +183,7 @@ class Walker:
         self.steps = 0
         self.fallen = False
         self.log.n = 0
+        self.energy.clear()
         self._feet_prev = self._rec[2].copy()
         self._contact_prev = self._rec[3].copy()
         self._warn0 = self._warnings()
@@ -250,6 +260,8 @@ class Walker:
             self._contact_prev,
             dt,
         )
+        if self._log_power_slip:
+            self.energy.record(log.n)
         log.n += 1
         if self.recorder is not None:
             self.recorder.tick(t)
@@ -458,4 +470,5 @@ def run_walk(
         "video": str(video) if video else None,
         **metrics,
     }
-    return WalkResult(metrics=metrics, logs={**walker.log.as_dict(), **replay_arrays(walker)})
+    logs = {**walker.log.as_dict(), **walker.energy.as_dict(walker.log.n), **replay_arrays(walker)}
+    return WalkResult(metrics=metrics, logs=logs)
