@@ -391,6 +391,41 @@ def _start_pose(
     return x, y, yaw
 
 
+def _drive(
+    walker: Walker,
+    cmd: tuple[float, float, float],
+    n: int,
+    recorder: Any,
+    video: str | Path | None,
+    progress: bool,
+    stop_on_fall: bool,
+) -> None:
+    """Step ``walker`` ``n`` control periods with ``cmd`` (capturing video frames into
+    ``recorder`` and saving them to ``video``), stopping early on a fall if ``stop_on_fall``."""
+    bar = None
+    if progress:
+        bar = tqdm(total=n, desc="walk", unit="step", leave=False, mininterval=0.5)
+    try:
+        if recorder is not None:
+            recorder.maybe_capture(0.0)
+        for k in range(n):
+            walker._step(cmd)
+            if recorder is not None:
+                recorder.maybe_capture(walker.t)
+            if bar is not None and k % 50 == 49:
+                bar.update(50)
+            if walker.fallen and stop_on_fall:
+                break
+        walker.check()
+        if recorder is not None and video:
+            recorder.save(video)
+    finally:
+        if bar is not None:
+            bar.close()
+        if recorder is not None:
+            recorder.close()
+
+
 def run_walk(
     terrain: Any = "flat",
     command: Sequence[float] = (0.2, 0.0, 0.0),
@@ -438,28 +473,7 @@ def run_walk(
         from quadgsl.sim.render import VideoRecorder  # local: mujoco rendering
 
         recorder = VideoRecorder(world, *params.video_size, fps=params.video_fps)
-    bar = None
-    if progress:
-        bar = tqdm(total=n, desc="walk", unit="step", leave=False, mininterval=0.5)
-    try:
-        if recorder is not None:
-            recorder.maybe_capture(0.0)
-        for k in range(n):
-            walker._step(cmd)
-            if recorder is not None:
-                recorder.maybe_capture(walker.t)
-            if bar is not None and k % 50 == 49:
-                bar.update(50)
-            if walker.fallen and stop_on_fall:
-                break
-        walker.check()
-        if recorder is not None and video:
-            recorder.save(video)
-    finally:
-        if bar is not None:
-            bar.close()
-        if recorder is not None:
-            recorder.close()
+    _drive(walker, cmd, n, recorder, video, progress, stop_on_fall)
     wall = time.perf_counter() - wall0
     metrics = walker.metrics(cmd, wall_seconds=wall)
     terrain_name = spec.kind if not isinstance(terrain, str) else terrain
