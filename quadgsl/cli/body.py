@@ -11,6 +11,21 @@ from quadgsl.experiments.executor import default_workers
 from quadgsl.io import atomic_path, print_json
 
 SET_HELP = "override a controller parameter, e.g. --set gait.period=0.4 (repeatable)"
+#: ``--state``'s choices (quadgsl.sim.localization.STATES, without importing numpy here).
+STATE_CHOICES = ("ideal", "estimated")
+
+
+def add_state_option(p: argparse.ArgumentParser, default: str | None = "estimated") -> None:
+    """``--state ideal|estimated``: the truth, or the estimated IMU, velocity (and pose)."""
+    shown = default or "the mission config's, estimated"
+    p.add_argument(
+        "--state",
+        default=default,
+        choices=STATE_CHOICES,
+        help="what the robot knows of itself: ideal (the simulator's truth) or estimated (IMU "
+        f"noise and bias, a noisy body velocity and, on missions, a localization error; default "
+        f"{shown})",
+    )
 
 
 def _check_terrain(name: str) -> str:
@@ -53,6 +68,7 @@ def cmd_walk(args: argparse.Namespace) -> int:
         body_control=not args.no_body_control,
         video=args.video,
         progress=not args.no_progress,
+        state=args.state,
     )
     m = res.metrics
     if args.log:
@@ -128,6 +144,7 @@ def _add_walk(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--no-body-control", action="store_true", help="disable the roll/pitch body PID")
     p.add_argument("--video", default=None, metavar="PATH.mp4", help="write an .mp4 of the walk")
     p.add_argument("--log", default=None, metavar="PATH", help="write the per-step logs (.npz)")
+    add_state_option(p)
     A.add_config_options(p, SET_HELP)
     p.set_defaults(func=cmd_walk)
 

@@ -7,9 +7,12 @@
 * :func:`run_walk` — one walk with a constant body-frame command; returns a :class:`WalkResult`
   (metrics of ``quadgsl walk --json`` + the per-control-step logs).
 
-State estimation (documented stand-ins): roll/pitch from the ``imu_quat`` sensor (ZYX Euler), body
-rates from ``imu_gyro``, and the body-frame linear velocity from the ``trunk_vel`` velocimeter,
-i.e. the simulator's own free-body velocity standing in for the robot's visual odometry.
+State the controller reads (``state``): ``"ideal"`` gives it the simulator's truth: roll/pitch from
+the ``imu_quat`` sensor (ZYX Euler), body rates from ``imu_gyro`` and the body-frame linear velocity
+from the ``trunk_vel`` velocimeter; ``"estimated"`` (the default of :func:`run_walk`) passes the
+``imu_gyro``, ``imu_accel`` and ``trunk_vel`` signals through a
+:class:`~quadgsl.control.estimator.StateEstimator` (IMU noise and bias, complementary attitude
+filter, noisy body velocity). The logs and metrics always record the truth.
 
 Logs: one row per control period with the columns of :data:`quadgsl.sim.walk_log.LOG_FIELDS`;
 metrics: :mod:`quadgsl.sim.walk_metrics`.
@@ -31,7 +34,9 @@ from tqdm import tqdm
 from quadgsl import QuadgslError
 from quadgsl.control.config import ControllerConfig
 from quadgsl.control.controller import Controller, RobotState, check_command
+from quadgsl.control.estimator import ImuNoise, StateEstimator
 from quadgsl.robot.world import World, build_world
+from quadgsl.sim.localization import check_state
 from quadgsl.sim.walk_log import LOG_FIELDS, WalkLog, record_period
 from quadgsl.sim.walk_metrics import WalkResult, walk_metrics
 from quadgsl.terrain.spec import TerrainSpec
@@ -91,6 +96,8 @@ class Walker:
     ``step(command)``: ``command = (vx, vy, wz)`` in the trunk frame (m/s, m/s, rad/s), checked
     against the gait's limits. Raises QuadgslError when the simulation diverges (NaN state or a
     MuJoCo warning counter rising). ``fallen`` is set once the robot falls (it keeps stepping).
+    ``estimator``: the controller reads its estimate of the IMU and velocity signals (module
+    docstring); ``None``: the truth.
     """
 
     def __init__(
@@ -100,6 +107,7 @@ class Walker:
         body_control: bool = True,
         params: WalkParams = WalkParams(),
         log_capacity: int = 1024,
+        estimator: StateEstimator | None = None,
     ) -> None:
         import mujoco  # local: after quadgsl.robot.world chose the GL backend (see there)
 
@@ -120,7 +128,16 @@ class Walker:
                 f"controller period {self.dt} s (loop.rate_hz={self.config.loop.rate_hz}) must be "
                 f"a whole multiple of the physics step {world.timestep} s"
             )
-        self.state = RobotState(gyro=world.sensor("imu_gyro"), velocity=world.sensor("trunk_vel"))
+        #: the true IMU signals (views of the sensor data) and the estimator fed with them
+        self._gyro, self._vel = world.sensor("imu_gyro"), world.sensor("trunk_vel")
+        self._accel = world.sensor("imu_accel")
+        self.estimator = estimator
+        est = estimator
+        self.state = (
+            RobotState(gyro=self._gyro, velocity=self._vel)
+            if est is None
+            else RobotState(gyro=est.gyro, velocity=est.velocity)
+        )
         self._quat = world.sensor("imu_quat")
         m, d = self.model, self.data
         self._act = _as_slice(world.actuator_ids)
@@ -163,6 +180,8 @@ class Walker:
         """Reset the world (``World.reset(pose)``), the controller and the log."""
         self.world.reset(pose)
         self.controller.reset()
+        if self.estimator is not None:
+            self.estimator.restart()
         self.reset_log()
 
     def reset_log(self) -> None:
@@ -206,6 +225,12 @@ class Walker:
             raise QuadgslError(
                 f"simulation diverged at t={self.t:.3f} s: NaN in the trunk orientation"
             )
+        est = self.estimator
+        if est is not None:
+            if not est.started:
+                est.start(roll, pitch)
+            est.update(self._gyro, self._accel, self._vel)
+            st.roll, st.pitch = est.roll, est.pitch
         self._ctrl[self._act] = self.controller.step(self.t, st, cmd)
         m, step, dt = self.model, self._mj_step, self.dt
         t_expect = d.time + 0.5 * dt
@@ -232,8 +257,8 @@ class Walker:
             log.n,
             t,
             self._xpos_trunk,
-            st.velocity,
-            st.gyro,
+            self._vel,
+            self._gyro,
             yaw,
             roll,
             pitch,
@@ -385,6 +410,8 @@ def run_walk(
     progress: bool = False,
     stop_on_fall: bool = True,
     timestep: float | None = None,
+    state: str = "estimated",
+    imu: ImuNoise | None = None,
 ) -> WalkResult:
     """Walk for ``seconds`` of simulated time with the constant trunk-frame ``command (vx, vy, wz)``
     on ``terrain`` (``"flat"``, ``"rough"`` or a TerrainSpec); ``seed`` draws the rough bumps and
@@ -392,7 +419,9 @@ def run_walk(
     (``ControllerConfig().with_values({...})``); ``body_control=False`` disables the body PID;
     ``video``: an .mp4 path. Stops early when the robot falls (``stop_on_fall``). ``timestep``:
     the physics step (s; default ``ArenaParams.timestep``), the control period a whole multiple of
-    it. Raises QuadgslError for bad input or a diverged simulation."""
+    it. ``state``: ``"estimated"`` (the controller reads a :class:`StateEstimator` with ``imu``
+    noise, default :class:`ImuNoise`, seeded from ``seed``) or ``"ideal"`` (the truth). Raises
+    QuadgslError for bad input or a diverged simulation."""
     wall0 = time.perf_counter()
     config = config or ControllerConfig()
     if not isinstance(config, ControllerConfig):
@@ -401,12 +430,23 @@ def run_walk(
     seconds = check_seconds(seconds, "seconds", params.max_seconds)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise QuadgslError(f"seed must be a non-negative integer, got {seed!r}")
+    check_state(state)
     rng = np.random.default_rng(int(seed))
     spec = make_terrain(terrain, cmd, seconds, int(seed), params)
     pose = _start_pose(spec, cmd, seconds, rng, params)
     world = build_world(spec, start=pose, timestep=timestep)
     n = int(round(seconds / config.dt))
-    walker = Walker(world, config, body_control=body_control, params=params, log_capacity=n + 1)
+    estimator = None
+    if state == "estimated":  # its own stream: the start pose's draws are unchanged
+        estimator = StateEstimator(imu or ImuNoise(), config.dt, rng.spawn(1)[0])
+    walker = Walker(
+        world,
+        config,
+        body_control=body_control,
+        params=params,
+        log_capacity=n + 1,
+        estimator=estimator,
+    )
     recorder = None
     if video:
         from quadgsl.sim.render import VideoRecorder  # local: mujoco rendering
