@@ -32,10 +32,17 @@ def _one(job):
     from quadgsl.control.config import ControllerConfig
     from quadgsl.sim.walk import run_walk
 
-    name, terrain, seed, seconds, overrides, body, timestep = job
+    name, terrain, seed, seconds, overrides, body, timestep, state = job
     cfg = ControllerConfig().with_values(overrides)
     m = run_walk(
-        terrain, COMMANDS[name], seconds, seed, config=cfg, body_control=body, timestep=timestep
+        terrain,
+        COMMANDS[name],
+        seconds,
+        seed,
+        config=cfg,
+        body_control=body,
+        timestep=timestep,
+        state=state,
     ).metrics
     return name, terrain, seed, m
 
@@ -65,6 +72,13 @@ def main(argv=None) -> int:
         default=None,
         help="physics step (s; default ArenaParams.timestep)",
     )
+    ap.add_argument(
+        "--state",
+        default="estimated",
+        choices=("ideal", "estimated"),
+        help="what the controller reads: the truth or the estimated IMU and velocity "
+        "(default estimated)",
+    )
     ap.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     args = ap.parse_args(argv)
     seeds = seeds_arg(ap, args.seeds)
@@ -74,7 +88,7 @@ def main(argv=None) -> int:
     overrides = dict(name_value(s) for s in args.set)
     names = [c for c in args.commands.split(",") if c]
     jobs = [
-        (c, t, s, args.seconds, overrides, not args.no_body_control, args.timestep)
+        (c, t, s, args.seconds, overrides, not args.no_body_control, args.timestep, args.state)
         for t in args.terrains.split(",")
         for c in names
         for s in seeds

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from quadgsl.cli import args as A
+from quadgsl.cli.body import add_state_option
 from quadgsl.cli.search import POLICY_HELP
 from quadgsl.io import print_json
 
@@ -67,6 +68,7 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="give a scenario without a [terrain] table rough ground (bumps everywhere)",
     )
+    add_state_option(p, default=None)
     A.add_config_options(p, SET_HELP)
     p.set_defaults(func=cmd_run)
 
@@ -90,12 +92,15 @@ def _add_demo(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--policy", default=DEMO_POLICY, help=f"{POLICY_HELP} (default {DEMO_POLICY})")
     p.add_argument("--seed", type=A.seed, default=0, help="seed (default 0)")
     p.add_argument("--no-video", action="store_true", help="skip the video (faster)")
+    add_state_option(p, default=None)
     p.set_defaults(func=cmd_demo)
 
 
 def _mission_settings(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
     """``(mission overrides, ControllerConfig or None)`` from ``--config`` and ``--set``."""
     controller, mission = A.split_mission(A.settings(args))
+    if getattr(args, "state", None) is not None:  # --state wins over mission.state
+        mission["state"] = args.state
     if not controller:
         return mission, None
     # the controller configuration pulls in numpy: only when a handler runs
@@ -137,6 +142,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
     out = A.check_output(args.out, "--out", "dir") or Path(args.out)
     video = None if args.no_video else out / "demo.mp4"
+    mission, _ = _mission_settings(args)
     print(
         f"quadgsl demo: scenario {DEMO_SCENARIO}, policy {args.policy}, start {args.start} "
         f"(video, plots and metrics → {out}/)",
@@ -151,6 +157,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         video,
         progress=not args.no_progress,
         prefix="demo_",
+        mission=mission,
     )
     _print_summary(metrics, files)
     if args.json:

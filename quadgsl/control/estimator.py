@@ -1,7 +1,8 @@
 """State estimation for the body controller: a hobby IMU's noise and bias, a complementary attitude
-filter and a noisy body-velocity estimate (``--state estimated``).
+filter and a body-velocity estimate from stance-leg odometry and the accelerometer
+(``--state estimated``).
 
-:class:`StateEstimator` turns the simulator's true IMU signals into what the controller reads
+:class:`StateEstimator` turns the simulator's true signals into what the controller reads
 (:class:`~quadgsl.control.controller.RobotState`), once per control period ``dt``:
 
 * **Gyro** (trunk frame): truth + a constant bias per episode (the residual after a standing
@@ -16,10 +17,23 @@ filter and a noisy body-velocity estimate (``--state estimated``).
   ``roll = atan2(g_y, g_z)``, ``pitch = atan2(−g_x, √(g_y² + g_z²))`` (pitch > 0 nose down, as the
   ZYX Euler of the quaternion). It starts at the attitude given to :meth:`StateEstimator.start`
   (the Walker gives the true one at the first period: the IMU is switched on as placed).
-* **Body velocity** (the Raibert input): truth + a slowly varying bias (an Ornstein-Uhlenbeck
-  process, stationary σ ``velocity_bias_sigma``, correlation time ``velocity_bias_tau_s``) + white
-  noise ``velocity_noise``: the error level assumed for a stance-leg-odometry / IMU fusion on a
-  small quadruped (a few cm/s; an assumption, not a measurement).
+* **Body velocity** (trunk frame; the Raibert and slip-correction input): a complementary filter
+  of the integrated acceleration (``dv/dt = f − g_b − ω × v``, the accelerometer's specific force
+  less the gravity estimate) and stance-leg odometry, time constant ``velocity_tau_s``. Odometry:
+  each foot in contact now and one period ago is taken as fixed on the ground, so
+  ``v = −(p(t) − p(t − dt))/dt − ω × p`` with ``p`` the foot position in the trunk frame (the
+  forward kinematics of the joint encoders; here read from the simulator, plus white noise
+  ``foot_position_noise`` per axis: a hobby servo's potentiometer, ~0.2° on a 0.1 m link), plus
+  the rolling of the foot sphere (radius ``foot_radius``) with the shank, ``ω_shank × (0, 0, r)``
+  (ω_shank: the gyro's rate plus the leg's joint rates, about the trunk's x and y axes); the
+  feet in contact for more than ``contact_settle_s`` are averaged (a foot that has just touched
+  down still slides forward and sinks: ~0.6 m/s at impact, ~0.03 m/s 15 ms later, < 0.01 m/s
+  after 30 ms, measured at 0.2 m/s on flat ground). The remaining slip of the settled feet
+  enters the estimate as it would on the robot (it reads ~0.01–0.015 m/s less forward speed than
+  the truth, so the achieved speed overshoots a forward and undershoots a backward command by
+  5–9 %; ``benchmarks/bench_walk.py``). With no settled foot the acceleration alone carries the
+  estimate. The vertical component (unused by the controller) is biased by the stance phase the
+  settled feet sample.
 
 Noise constants (:class:`ImuNoise` defaults): InvenSense MPU-6000/6050 Product Specification
 rev. 3.4: gyro rate noise spectral density 0.005 °/s/√Hz, accelerometer noise power spectral
@@ -44,19 +58,23 @@ __all__ = ["BLOCK", "ImuNoise", "StateEstimator", "estimate_step"]
 
 #: Periods of random numbers drawn at once.
 BLOCK = 1024
-_G = 9.80665
+#: Standard gravity (m/s²).
+G = 9.80665
 _DEG = math.pi / 180.0
+#: Standard normals per period: gyro (3), accelerometer (3), foot positions (4 × 3).
+_NOISE = 18
 
 # layout of the constants vector (StateEstimator.constants)
-(E_DT, E_GYRO_W, E_ACC_W, E_BETA, E_VEL_W, E_VB_DECAY, E_VB_KICK, E_SIZE) = range(8)
+(E_DT, E_GYRO_W, E_ACC_W, E_BETA, E_BETA_V, E_FOOT_W, E_SETTLE, E_FOOT_R, E_SIZE) = range(9)
 # ... and of the state vector: attitude estimate, started flag (set by StateEstimator.start),
-# velocity bias (3,), gyro bias (3,), accelerometer bias (3,), gravity estimate (3,)
-(S_ROLL, S_PITCH, S_STARTED, S_VB, S_GB, S_AB, S_G, S_SIZE) = (0, 1, 2, 3, 6, 9, 12, 15)
+# gyro bias (3,), accelerometer bias (3,), gravity estimate (3,), velocity estimate (3,)
+(S_ROLL, S_PITCH, S_STARTED, S_GB, S_AB, S_G, S_V, S_SIZE) = (0, 1, 2, 3, 6, 9, 12, 15)
 
 
 @dataclass(frozen=True)
 class ImuNoise(Section):
-    """Noise and bias of the IMU and of the body-velocity estimate (module docstring); SI units."""
+    """Noise and bias of the IMU and the leg encoders, and the filters' time constants (module
+    docstring); SI units."""
 
     _prefix = "imu"
     gyro_noise_density: float = param(
@@ -66,25 +84,28 @@ class ImuNoise(Section):
         0.1 * _DEG, 0.0, 0.1, "gyro bias per axis after start-up calibration (rad/s): 0.1 °/s"
     )
     accel_noise_density: float = param(
-        400e-6 * _G, 0.0, 0.1, "accelerometer white noise (m/s²/√Hz): MPU-6050 400 µg/√Hz"
+        400e-6 * G, 0.0, 0.1, "accelerometer white noise (m/s²/√Hz): MPU-6050 400 µg/√Hz"
     )
     accel_bias_sigma: float = param(
-        0.01 * _G,
+        0.01 * G,
         0.0,
         1.0,
         "accelerometer bias per axis after level calibration (m/s²): 10 mg, a 0.6° tilt error",
     )
     attitude_tau_s: float = param(
-        1.0, 0.01, 100.0, "complementary filter time constant (s): gyro above, gravity below"
+        1.0, 0.01, 100.0, "attitude filter time constant (s): gyro above, gravity below"
     )
-    velocity_noise: float = param(
-        0.03, 0.0, 0.5, "white noise of the body-velocity estimate per period (m/s)"
+    foot_position_noise: float = param(
+        3e-4, 0.0, 0.01, "white noise of a foot position from the joint encoders (m, per axis)"
     )
-    velocity_bias_sigma: float = param(
-        0.02, 0.0, 0.5, "stationary σ of the body-velocity estimate's slow bias (m/s)"
+    contact_settle_s: float = param(
+        0.03, 0.0, 0.2, "time in contact (s) before a foot counts for the odometry"
     )
-    velocity_bias_tau_s: float = param(
-        2.0, 0.01, 1000.0, "correlation time of the body-velocity bias (s)"
+    foot_radius: float = param(
+        0.015, 0.0, 0.05, "foot sphere radius (m; the MJCF's foot geom): its rolling in stance"
+    )
+    velocity_tau_s: float = param(
+        0.1, 0.005, 10.0, "velocity filter time constant (s): acceleration above, odometry below"
     )
 
 
@@ -95,23 +116,28 @@ def estimate_step(
     w: np.ndarray,
     gyro: np.ndarray,
     accel: np.ndarray,
-    velocity: np.ndarray,
+    feet: np.ndarray,
+    touch: np.ndarray,
+    joint_vel: np.ndarray,
+    feet_prev: np.ndarray,
     gyro_out: np.ndarray,
-    velocity_out: np.ndarray,
 ) -> None:
-    """One period of the estimator: constants ``k (E_SIZE,)``, state ``s (S_SIZE,)`` (updated),
-    standard normals ``w (12,)``, the true ``gyro``, ``accel`` and ``velocity`` (3,) → the noisy
-    ``gyro_out`` and ``velocity_out`` (3,), the attitude in ``s[S_ROLL]``, ``s[S_PITCH]``."""
+    """One period of the estimator (module docstring). Constants ``k (E_SIZE,)``; state ``s
+    (S_SIZE,)`` (updated: the attitude in ``s[S_ROLL]``, ``s[S_PITCH]``, the velocity in
+    ``s[S_V:S_V+3]``); standard normals ``w (18,)``; the true ``gyro`` (rad/s) and ``accel``
+    (m/s²) (3,); ``feet (4, 3)`` the true foot positions in the trunk frame (m) and ``touch (4,)``
+    their contact forces (N, > 0 in contact); ``joint_vel (12,)`` the joint rates (rad/s; per leg
+    abduction, hip, knee); ``feet_prev (4, 4)``: the measured positions of the period before and
+    the periods in contact so far (updated). Output: the noisy ``gyro_out (3,)``."""
     dt = k[E_DT]
     for j in range(3):
         gyro_out[j] = gyro[j] + s[S_GB + j] + k[E_GYRO_W] * w[j]
+    wx, wy, wz = gyro_out[0], gyro_out[1], gyro_out[2]
     ax = accel[0] + s[S_AB] + k[E_ACC_W] * w[3]
     ay = accel[1] + s[S_AB + 1] + k[E_ACC_W] * w[4]
     az = accel[2] + s[S_AB + 2] + k[E_ACC_W] * w[5]
-    # the specific force of gravity in the trunk frame, carried along by the gyro (a world-fixed
-    # vector seen from the rotating trunk: dg/dt = −ω × g) and pulled toward the accelerometer
+    # gravity in the trunk frame, carried by the gyro and pulled toward the accelerometer
     gx, gy, gz = s[S_G], s[S_G + 1], s[S_G + 2]
-    wx, wy, wz = gyro_out[0], gyro_out[1], gyro_out[2]
     gx, gy, gz = (
         gx - dt * (wy * gz - wz * gy),
         gy - dt * (wz * gx - wx * gz),
@@ -122,16 +148,45 @@ def estimate_step(
     s[S_G], s[S_G + 1], s[S_G + 2] = gx, gy, gz
     s[S_ROLL] = math.atan2(gy, gz)
     s[S_PITCH] = math.atan2(-gx, math.sqrt(gy * gy + gz * gz))
-    for j in range(3):
-        vb = s[S_VB + j] * k[E_VB_DECAY] + k[E_VB_KICK] * w[6 + j]
-        s[S_VB + j] = vb
-        velocity_out[j] = velocity[j] + vb + k[E_VEL_W] * w[9 + j]
+    # velocity: integrated acceleration (rotating frame) ...
+    vx, vy, vz = s[S_V], s[S_V + 1], s[S_V + 2]
+    vx, vy, vz = (
+        vx + dt * (ax - gx - (wy * vz - wz * vy)),
+        vy + dt * (ay - gy - (wz * vx - wx * vz)),
+        vz + dt * (az - gz - (wx * vy - wy * vx)),
+    )
+    # ... pulled toward the stance-leg odometry
+    n = 0
+    ox = oy = oz = 0.0
+    fw = k[E_FOOT_W]
+    for i in range(4):
+        px = feet[i, 0] + fw * w[6 + 3 * i]
+        py = feet[i, 1] + fw * w[7 + 3 * i]
+        pz = feet[i, 2] + fw * w[8 + 3 * i]
+        # periods in contact so far: a foot that has just touched down still slides and sinks
+        age = feet_prev[i, 3] + 1.0 if touch[i] > 0.0 else 0.0
+        if age > k[E_SETTLE]:
+            # the foot sphere rolls with the shank: its centre moves at ω_shank × (0, 0, r)
+            rr = k[E_FOOT_R]
+            ox += rr * (wy + joint_vel[3 * i + 1] + joint_vel[3 * i + 2])
+            oy -= rr * (wx + joint_vel[3 * i])
+            ox -= (px - feet_prev[i, 0]) / dt + (wy * pz - wz * py)
+            oy -= (py - feet_prev[i, 1]) / dt + (wz * px - wx * pz)
+            oz -= (pz - feet_prev[i, 2]) / dt + (wx * py - wy * px)
+            n += 1
+        feet_prev[i, 0], feet_prev[i, 1], feet_prev[i, 2], feet_prev[i, 3] = px, py, pz, age
+    if n > 0:
+        bv = k[E_BETA_V]
+        vx += bv * (ox / n - vx)
+        vy += bv * (oy / n - vy)
+        vz += bv * (oz / n - vz)
+    s[S_V], s[S_V + 1], s[S_V + 2] = vx, vy, vz
 
 
 class StateEstimator:
-    """The estimator of one episode (module docstring): ``update(gyro, accel, velocity)`` once per
-    control period with the true signals (3,) each; then ``roll``, ``pitch`` (rad), ``gyro`` and
-    ``velocity`` (3,) hold the estimate. ``rng`` draws the biases and the noise."""
+    """The estimator of one episode (module docstring): :meth:`start` at the first period, then
+    :meth:`update` once per control period with the true signals; ``roll``, ``pitch`` (rad),
+    ``gyro`` and ``velocity`` (3,) hold the estimate. ``rng`` draws the biases and the noise."""
 
     def __init__(self, noise: ImuNoise, dt: float, rng: np.random.Generator) -> None:
         self.noise = noise
@@ -143,18 +198,19 @@ class StateEstimator:
         k[E_GYRO_W] = noise.gyro_noise_density * math.sqrt(fs_half)
         k[E_ACC_W] = noise.accel_noise_density * math.sqrt(fs_half)
         k[E_BETA] = self.dt / (noise.attitude_tau_s + self.dt)
-        k[E_VEL_W] = noise.velocity_noise
-        decay = math.exp(-self.dt / noise.velocity_bias_tau_s)
-        k[E_VB_DECAY] = decay
-        k[E_VB_KICK] = noise.velocity_bias_sigma * math.sqrt(1.0 - decay * decay)
+        k[E_BETA_V] = self.dt / (noise.velocity_tau_s + self.dt)
+        k[E_FOOT_W] = noise.foot_position_noise
+        k[E_SETTLE] = noise.contact_settle_s / self.dt
+        k[E_FOOT_R] = noise.foot_radius
         self.constants = k
         self.state = np.zeros(S_SIZE)
-        self.state[S_VB : S_VB + 3] = noise.velocity_bias_sigma * rng.standard_normal(3)
         self.state[S_GB : S_GB + 3] = noise.gyro_bias_sigma * rng.standard_normal(3)
         self.state[S_AB : S_AB + 3] = noise.accel_bias_sigma * rng.standard_normal(3)
         self.gyro = np.zeros(3)
-        self.velocity = np.zeros(3)
-        self._block = np.zeros((0, 12))
+        #: the velocity estimate (3,), m/s, trunk frame: a view of the state
+        self.velocity = self.state[S_V : S_V + 3]
+        self.feet_prev = np.zeros((4, 4))
+        self._block = np.zeros((0, _NOISE))
         self._i = 0
 
     @property
@@ -167,26 +223,36 @@ class StateEstimator:
 
     @property
     def started(self) -> bool:
-        """Whether the attitude filter has been started (:meth:`start`)."""
+        """Whether the filters have been started (:meth:`start`)."""
         return bool(self.state[S_STARTED])
 
     def start(self, roll: float, pitch: float) -> None:
-        """Start the attitude filter at ``roll``, ``pitch`` (rad): the attitude the IMU was
-        calibrated in (the robot is placed before it is switched on)."""
+        """Start the filters at attitude ``roll``, ``pitch`` (rad) and at rest: the IMU is
+        calibrated as the robot is placed, before it is switched on."""
         s = self.state
         s[S_ROLL], s[S_PITCH], s[S_STARTED] = roll, pitch, 1.0
         cp = math.cos(pitch)
-        s[S_G : S_G + 3] = (-_G * math.sin(pitch), _G * math.sin(roll) * cp, _G * math.cos(roll) * cp)
+        s[S_G : S_G + 3] = (-G * math.sin(pitch), G * math.sin(roll) * cp, G * math.cos(roll) * cp)
+        s[S_V : S_V + 3] = 0.0
+        self.feet_prev[:] = 0.0
 
     def restart(self) -> None:
         """Wait for :meth:`start` again (biases kept)."""
         self.state[S_STARTED] = 0.0
 
-    def update(self, gyro: np.ndarray, accel: np.ndarray, velocity: np.ndarray) -> None:
-        """Advance one period with the true gyro (rad/s), accelerometer (m/s²) and trunk-frame
-        velocity (m/s), each (3,) float64 (after :meth:`start`)."""
+    def update(
+        self,
+        gyro: np.ndarray,
+        accel: np.ndarray,
+        feet: np.ndarray,
+        touch: np.ndarray,
+        joint_vel: np.ndarray,
+    ) -> None:
+        """Advance one period (after :meth:`start`) with the true gyro (rad/s) and accelerometer
+        (m/s²), (3,) each, the foot positions ``(4, 3)`` in the trunk frame (m), the feet's
+        contact forces ``(4,)`` (N) and the joint rates ``(12,)`` (rad/s); all float64."""
         if self._i == len(self._block):
-            self._block = self.rng.standard_normal((BLOCK, 12))
+            self._block = self.rng.standard_normal((BLOCK, _NOISE))
             self._i = 0
         estimate_step(
             self.constants,
@@ -194,8 +260,10 @@ class StateEstimator:
             self._block[self._i],
             gyro,
             accel,
-            velocity,
+            feet,
+            touch,
+            joint_vel,
+            self.feet_prev,
             self.gyro,
-            self.velocity,
         )
         self._i += 1

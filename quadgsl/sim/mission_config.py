@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+
+from quadgsl.sim.localization import check_pose_noise, check_state
 
 
 @dataclass(frozen=True)
@@ -60,6 +63,19 @@ class MissionConfig:
     #: sway on the trot has a period of ~0.6 s (two 0.3 s gait periods), which is not
     #: distance travelled (:func:`path_length`).
     path_smoothing_s: float = 0.6
+    #: What the robot knows of itself: ``"estimated"`` — the controller reads the IMU with noise
+    #: and bias and a noisy body velocity (:mod:`quadgsl.control.estimator`), and the mission logic
+    #: (cell reading radius, arrival, approach, dwell) a believed pose = truth + a slowly varying
+    #: error (:mod:`quadgsl.sim.localization`); ``"ideal"`` — the simulator's truth for both.
+    #: Success, path length and the final distance are judged on the truth either way.
+    state: str = "estimated"
+    #: Believed-pose error σ per axis (m) and in yaw (deg), AMCL-class on a known map; modelled
+    #: range [0, 0.5] m and [0, 30]°.
+    pose_sigma_xy: float = 0.05
+    pose_sigma_yaw_deg: float = 2.0
+    #: Correlation time (s) of the pose error (an Ornstein-Uhlenbeck process): it drifts over a few
+    #: cells (~3 s each), not from one control period to the next.
+    pose_tau_s: float = 5.0
     #: Video: simulated seconds per video second (a 2-minute mission → a 24 s clip).
     video_speedup: float = 5.0
     #: Video frame rate (frames per video second): 4 frames per simulated second at 5x, ~70 ms each.
@@ -68,3 +84,12 @@ class MissionConfig:
     video_max_filaments: int = 300
     #: Trajectory points drawn per frame (the whole path so far, subsampled).
     video_trail_points: int = 200
+
+    def __post_init__(self) -> None:
+        check_state(self.state, "mission.state")
+        check_pose_noise(self.pose_sigma_xy, self.pose_sigma_yaw_deg, self.pose_tau_s)
+
+    @property
+    def pose_sigma_yaw(self) -> float:
+        """The yaw-error σ (rad)."""
+        return math.radians(self.pose_sigma_yaw_deg)

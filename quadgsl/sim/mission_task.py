@@ -1,5 +1,12 @@
 """A mission as a task with dm_control-like hooks (:class:`Mission`): ``reset(seed)``,
 ``step(heading)``, ``result()``; the episode itself is described in :mod:`quadgsl.sim.mission`.
+
+With ``MissionConfig.state == "estimated"`` the mission logic reads the believed pose
+(:class:`~quadgsl.sim.localization.PoseError`): the reading radius, the arrival test, the approach
+and the dwell commands; the robot's cell is the cell it believes it reached. The walker's controller
+reads a :class:`~quadgsl.control.estimator.StateEstimator`. Success is judged on the true trunk
+position (its cell is the source cell or a neighbour); the logs, path length and final distance
+are the truth.
 """
 
 from __future__ import annotations
@@ -15,10 +22,13 @@ import numpy as np
 
 from quadgsl import QuadgslError, ensure_gl_backend
 from quadgsl.control.config import ControllerConfig
+from quadgsl.control.estimator import ImuNoise, StateEstimator
 from quadgsl.robot.world import World, build_world
 from quadgsl.search.maps import free_headings
+from quadgsl.sim.localization import PoseError
 from quadgsl.sim.mission_cells import (
     cell_centre,
+    cell_of,
     grid_step_length,
     is_success_cell,
     neighbour_cell,
@@ -135,15 +145,27 @@ class Mission:
         setup, cfg = self.setup, self.cfg
         self._wall0 = time.perf_counter()
         self.seed = int(seed)
-        sensor_rng, policy_rng = np.random.default_rng(seed).spawn(2)
+        # children 0 and 1 are the same whatever the count: the ideal state's streams are unchanged
+        sensor_rng, policy_rng, imu_rng, pose_rng = np.random.default_rng(seed).spawn(4)
         x0, y0 = setup.start_xy
         self.world: World = build_world(
             self.terrain, start=(x0, y0, 0.0), params=setup.robot_params
         )
         # falls: the Walker's rule (trunk < 8 cm above ground or tilt > 60°); the mission reads no
         # power or slip, so the walker does not compute them in its control loop
+        dt = (self.controller_config or ControllerConfig()).dt
+        estimated = cfg.state == "estimated"
         self.body = Walker(
-            self.world, self.controller_config, params=WalkParams(log_power_slip=False)
+            self.world,
+            self.controller_config,
+            params=WalkParams(log_power_slip=False),
+            estimator=StateEstimator(ImuNoise(), dt, imu_rng) if estimated else None,
+        )
+        #: the believed pose's error (None: the mission reads the truth)
+        self.pose_error = (
+            PoseError(cfg.pose_sigma_xy, cfg.pose_sigma_yaw, cfg.pose_tau_s, dt, pose_rng)
+            if estimated
+            else None
         )
         lim = self.body.config.limits
         self._limits = (float(lim.max_vx), float(lim.max_vy))
@@ -346,7 +368,12 @@ class Mission:
         t = t_launch + body.dt
         xyz = self._data.xpos[self._trunk]
         target = self.target_xy
-        near = math.hypot(xyz[0] - target[0], xyz[1] - target[1]) <= cfg.reading_radius
+        if self.pose_error is None:
+            near = math.hypot(xyz[0] - target[0], xyz[1] - target[1]) <= cfg.reading_radius
+        else:
+            self.pose_error.step()
+            bx, by, _ = self._pose()
+            near = math.hypot(bx - target[0], by - target[1]) <= cfg.reading_radius
         self.sensors.sense(t, near)
         if t >= self._next_log - 1e-9 and t >= 0.0:
             row = body.log.buf[body.log.n - 1]
@@ -362,33 +389,44 @@ class Mission:
     def _approach(self) -> bool:
         """Walk toward :attr:`target_xy` until within ``arrive_tolerance`` (True), or a fall, the
         cell timeout or the time limit (False)."""
-        body, cfg, data = self.body, self.cfg, self._data
+        body, cfg = self.body, self.cfg
         t_cell = self.t
         while not self.fell:
-            xyz = data.xpos[self._trunk]
-            yaw = float(body.log.buf[body.log.n - 1, self._i_yaw])
+            x, y, yaw = self._pose()
             target = self.target_xy
-            if math.hypot(xyz[0] - target[0], xyz[1] - target[1]) <= cfg.arrive_tolerance:
+            if math.hypot(x - target[0], y - target[1]) <= cfg.arrive_tolerance:
                 return True
             if self.t - t_cell > cfg.cell_timeout_s or self.t >= cfg.time_limit_s:
                 return False
-            cmd = velocity_command(xyz[:2], yaw, target, self.yaw_ref, cfg, self._limits)
+            cmd = velocity_command((x, y), yaw, target, self.yaw_ref, cfg, self._limits)
             self._tick(cmd, self.t)
             self.t += body.dt
         return False
 
     def _dwell(self) -> None:
         """Hold the target centre (stepping in place) for ``dwell_s`` before the next decision."""
-        body, cfg, data = self.body, self.cfg, self._data
+        body, cfg = self.body, self.cfg
         t_dwell = self.t + cfg.dwell_s
         while not self.fell and self.t < t_dwell - 1e-9:
-            xyz = data.xpos[self._trunk]
-            yaw = float(body.log.buf[body.log.n - 1, self._i_yaw])
+            x, y, yaw = self._pose()
             cmd = velocity_command(
-                xyz[:2], yaw, self.target_xy, self.yaw_ref, cfg, self._limits, hold=True
+                (x, y), yaw, self.target_xy, self.yaw_ref, cfg, self._limits, hold=True
             )
             self._tick(cmd, self.t)
             self.t += body.dt
+
+    def _pose(self) -> tuple[float, float, float]:
+        """The trunk's ``(x, y, yaw)`` (m, m, rad; world frame) as the mission logic knows it: the
+        truth, or the believed pose with ``state = "estimated"``."""
+        x, y, _ = self._data.xpos[self._trunk].tolist()
+        yaw = float(self.body.log.buf[self.body.log.n - 1, self._i_yaw])
+        if self.pose_error is None:
+            return x, y, yaw
+        return self.pose_error.believed(x, y, yaw)
+
+    def true_cell(self) -> tuple[int, int]:
+        """The cell ``(iy, ix)`` the true trunk position lies in."""
+        return cell_of(self._data.xpos[self._trunk][:2], self.cfg.cell)
 
     def _record_cell(self) -> None:
         """Record the reading of the cell just reached (the start cell after settling)."""
@@ -403,7 +441,9 @@ class Mission:
         """Why the mission ends before the next decision ("" when it goes on)."""
         if self.fell:
             return "fell"
-        if is_success_cell(self.cell, self.setup.source_cell):
+        # judged on the truth: with the ideal state the robot's cell holds the true trunk position
+        cell = self.cell if self.pose_error is None else self.true_cell()
+        if is_success_cell(cell, self.setup.source_cell):
             return "success"
         if len(self.actions) >= self.cfg.max_steps:
             return "max_steps"

@@ -31,6 +31,8 @@ def _coerce(name: str, annotation: str, raw: Any) -> Any:
     optional = "None" in annotation
     if isinstance(raw, str) and optional and raw.strip().lower() in ("none", ""):
         return None
+    if annotation.startswith("str"):
+        return str(raw).strip()
     try:
         if annotation.startswith("bool"):
             if isinstance(raw, bool):

@@ -138,6 +138,7 @@ class Walker:
             if est is None
             else RobotState(gyro=est.gyro, velocity=est.velocity)
         )
+        self._feet_trunk = np.zeros((4, 3))  # foot positions in the trunk frame (estimator input)
         self._quat = world.sensor("imu_quat")
         m, d = self.model, self.data
         self._act = _as_slice(world.actuator_ids)
@@ -154,6 +155,7 @@ class Walker:
         self._body = world.trunk_body_id
         # the hot loop reads through cached views of the MjData buffers (fixed for its lifetime)
         self._ctrl, self._xpos_trunk, self._opt = d.ctrl, d.xpos[self._body], m.opt
+        self._xmat_trunk = d.xmat[self._body].reshape(3, 3)
         # views of the MjData buffers that record_period reads (slices: no copy per period)
         self._rec = (
             d.actuator_force[self._act],
@@ -229,7 +231,9 @@ class Walker:
         if est is not None:
             if not est.started:
                 est.start(roll, pitch)
-            est.update(self._gyro, self._accel, self._vel)
+            feet_b = self._feet_trunk
+            np.matmul(self._rec[2] - self._xpos_trunk, self._xmat_trunk, out=feet_b)  # Rᵀ(p − c)
+            est.update(self._gyro, self._accel, feet_b, self._rec[3], self._rec[1])
             st.roll, st.pitch = est.roll, est.pitch
         self._ctrl[self._act] = self.controller.step(self.t, st, cmd)
         m, step, dt = self.model, self._mj_step, self.dt
