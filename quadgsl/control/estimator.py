@@ -29,16 +29,18 @@ filter and a body-velocity estimate from stance-leg odometry and the acceleromet
   feet in contact for more than ``contact_settle_s`` are averaged (a foot that has just touched
   down still slides forward and sinks: ~0.6 m/s at impact, ~0.03 m/s 15 ms later, < 0.01 m/s
   after 30 ms, measured at 0.2 m/s on flat ground). The remaining slip of the settled feet
-  enters the estimate as it would on the robot (it reads ~0.01–0.015 m/s less forward speed than
-  the truth, so the achieved speed overshoots a forward and undershoots a backward command by
-  5–9 %; ``benchmarks/bench_walk.py``). With no settled foot the acceleration alone carries the
+  enters the estimate as it would on the robot: it reads a little less forward speed than the
+  truth, so the achieved speed tends to overshoot a forward and undershoot a backward command
+  (``benchmarks/bench_walk.py``; docs/body.md). With no settled foot the acceleration alone carries the
   estimate. The vertical component (unused by the controller) is biased by the stance phase the
   settled feet sample.
 
 Noise constants (:class:`ImuNoise` defaults): InvenSense MPU-6000/6050 Product Specification
 rev. 3.4: gyro rate noise spectral density 0.005 °/s/√Hz, accelerometer noise power spectral
 density 400 µg/√Hz. The bias σ are residuals after calibration on level ground (the datasheet's
-uncalibrated offsets, ±20 °/s and ±50 mg, are removed by that calibration).
+uncalibrated offsets, ±20 °/s and ±50 mg, are removed by that calibration; what remains is the
+calibration surface's levelness, ~0.2°, and the drift with temperature, ~0.3 mg/°C from the
+datasheet's ±35 mg over −40…85 °C: 5 mg and 0.1 °/s).
 
 The random numbers come from the generator given (seeded from the episode seed), drawn in blocks
 of :data:`BLOCK` periods; the per-period arithmetic is compiled (:func:`estimate_step`).
@@ -87,19 +89,19 @@ class ImuNoise(Section):
         400e-6 * G, 0.0, 0.1, "accelerometer white noise (m/s²/√Hz): MPU-6050 400 µg/√Hz"
     )
     accel_bias_sigma: float = param(
-        0.01 * G,
+        0.005 * G,
         0.0,
         1.0,
-        "accelerometer bias per axis after level calibration (m/s²): 10 mg, a 0.6° tilt error",
+        "accelerometer bias per axis after level calibration (m/s²): 5 mg, a 0.3° tilt error",
     )
     attitude_tau_s: float = param(
-        1.0, 0.01, 100.0, "attitude filter time constant (s): gyro above, gravity below"
+        2.0, 0.01, 100.0, "attitude filter time constant (s): gyro above, gravity below"
     )
     foot_position_noise: float = param(
         3e-4, 0.0, 0.01, "white noise of a foot position from the joint encoders (m, per axis)"
     )
     contact_settle_s: float = param(
-        0.03, 0.0, 0.2, "time in contact (s) before a foot counts for the odometry"
+        0.05, 0.0, 0.2, "time in contact (s) before a foot counts for the odometry"
     )
     foot_radius: float = param(
         0.015, 0.0, 0.05, "foot sphere radius (m; the MJCF's foot geom): its rolling in stance"

@@ -398,7 +398,7 @@ class Mission:
                 return True
             if self.t - t_cell > cfg.cell_timeout_s or self.t >= cfg.time_limit_s:
                 return False
-            cmd = velocity_command((x, y), yaw, target, self.yaw_ref, cfg, self._limits)
+            cmd = velocity_command(np.array((x, y)), yaw, target, self.yaw_ref, cfg, self._limits)
             self._tick(cmd, self.t)
             self.t += body.dt
         return False
@@ -410,7 +410,7 @@ class Mission:
         while not self.fell and self.t < t_dwell - 1e-9:
             x, y, yaw = self._pose()
             cmd = velocity_command(
-                (x, y), yaw, self.target_xy, self.yaw_ref, cfg, self._limits, hold=True
+                np.array((x, y)), yaw, self.target_xy, self.yaw_ref, cfg, self._limits, hold=True
             )
             self._tick(cmd, self.t)
             self.t += body.dt

@@ -70,7 +70,8 @@ def mission(tmp_path_factory):
         TINY,
         "random",
         "a",
-        M.MissionConfig(max_steps=len(SCRIPT), rough_default=True, log_hz=100.0),
+        # the truth everywhere: arrivals are pinned to the true trunk position
+        M.MissionConfig(max_steps=len(SCRIPT), rough_default=True, log_hz=100.0, state="ideal"),
         field=field,
     )
     spy = Spy(field)
