@@ -4,13 +4,14 @@ Each level sets ``mission.pose_sigma_xy`` (m, per axis; the yaw σ stays ``--yaw
 estimated state (IMU noise, leg-odometry velocity, believed pose); an ``ideal`` row (the truth
 everywhere) is the reference. Missions: the shipped DQN from the ``lab``'s four named starts and
 from ``--random`` random start cells of each of the other ``--scenarios``, each with every seed of
-``--seeds``. Per level: success rate, falls, mean overhead rate (walked path / shortest, over the
-successful missions) and mean decisions. Writes ``docs/results/pose_error.json``, a Markdown table
-``docs/results/pose_error.md`` and a plot ``docs/results/pose_error.png`` (``--out`` to change the
-folder); ``--json`` prints one JSON object last.
+``--seeds``. Per level: success rate, falls, mean and median overhead rate (walked path /
+shortest, over the successful missions) and mean decisions. Writes
+``docs/results/pose_error.json``, a Markdown table ``docs/results/pose_error.md`` and a plot
+``docs/results/pose_error.png`` (``--out`` to change the folder); ``--json`` prints one JSON
+object last.
 
     nice -n 19 python benchmarks/bench_pose_error.py [--levels 0,0.05,0.1,0.2,0.4]
-        [--scenarios lab,test_00,test_01] [--random 1] [--seeds 0-1] [--workers 2] [--json]
+        [--scenarios lab,test_02,test_03] [--random 1] [--seeds 0-2] [--workers 2] [--json]
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -60,13 +62,15 @@ def summarize(rows: list[dict], levels: list[float | None]) -> list[dict]:
     for lv in levels:
         sel = [r for r in rows if r["level"] == lv]
         ok = [r for r in sel if r["success"] and math.isfinite(r["overhead_rate"])]
+        oh = [r["overhead_rate"] for r in ok]
         out.append(
             {
                 "level": "ideal" if lv is None else lv,
                 "missions": len(sel),
                 "success_rate": sum(r["success"] for r in sel) / max(len(sel), 1),
                 "falls": sum(r["fell"] for r in sel),
-                "overhead_mean": (sum(r["overhead_rate"] for r in ok) / len(ok)) if ok else None,
+                "overhead_mean": statistics.fmean(oh) if oh else None,
+                "overhead_median": statistics.median(oh) if oh else None,
                 "steps_mean": sum(r["steps"] for r in sel) / max(len(sel), 1),
             }
         )
@@ -86,16 +90,17 @@ def write_outputs(out: Path, summary: list[dict], payload: dict, yaw_deg: float)
     with atomic_write(out / "pose_error.json", "w") as fh:
         json.dump(payload, fh, indent=1)
     lines = [
-        f"| pose error σ (x, y; yaw {yaw_deg:g}°) | missions | success | falls | overhead "
-        "(successes) | decisions |",
-        "|---|---|---|---|---|---|",
+        f"| pose error σ (x, y; yaw {yaw_deg:g}°) | missions | success | falls | overhead mean "
+        "(successes) | overhead median | decisions |",
+        "|---|---|---|---|---|---|---|",
     ]
     for s in summary:
         name = "ideal (truth)" if s["level"] == "ideal" else f"{100 * s['level']:g} cm"
         oh = "-" if s["overhead_mean"] is None else f"{s['overhead_mean']:.2f}"
+        om = "-" if s["overhead_median"] is None else f"{s['overhead_median']:.2f}"
         lines.append(
             f"| {name} | {s['missions']} | {100 * s['success_rate']:.0f} % | {s['falls']} | {oh} "
-            f"| {s['steps_mean']:.1f} |"
+            f"| {om} | {s['steps_mean']:.1f} |"
         )
     with atomic_write(out / "pose_error.md", "w") as fh:
         fh.write("\n".join(lines) + "\n")
@@ -106,14 +111,16 @@ def write_outputs(out: Path, summary: list[dict], payload: dict, yaw_deg: float)
     a1.set_xlabel("pose error σ (cm)")
     a1.set_ylabel("success (%)")
     a1.set_ylim(0, 105)
-    a2.plot(x, [s["overhead_mean"] or float("nan") for s in est], "o-")
+    a2.plot(x, [s["overhead_mean"] or float("nan") for s in est], "o-", label="mean")
+    a2.plot(x, [s["overhead_median"] or float("nan") for s in est], "s--", label="median")
     a2.set_xlabel("pose error σ (cm)")
     a2.set_ylabel("overhead rate (successes)")
+    a2.legend(loc="upper left")
     for s in summary:
         if s["level"] == "ideal":
             a1.axhline(100 * s["success_rate"], ls="--", c="grey", label="ideal state")
-            if s["overhead_mean"] is not None:
-                a2.axhline(s["overhead_mean"], ls="--", c="grey", label="ideal state")
+            if s["overhead_median"] is not None:
+                a2.axhline(s["overhead_median"], ls=":", c="grey")
     a1.legend(loc="lower left")
     fig.suptitle(f"End-to-end missions against the believed-pose error (yaw σ {yaw_deg:g}°)")
     fig.tight_layout()
@@ -128,9 +135,9 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--levels", default="0,0.05,0.1,0.2,0.4", help="pose σ levels (m)")
     ap.add_argument("--yaw-deg", type=float, default=2.0, help="yaw σ at every level (deg)")
-    ap.add_argument("--scenarios", default="lab,test_00,test_01", help="comma-separated")
+    ap.add_argument("--scenarios", default="lab,test_02,test_03", help="comma-separated")
     ap.add_argument("--random", type=int, default=1, help="random starts per non-lab scenario")
-    ap.add_argument("--seeds", default="0-1", help="seeds: 0-1 or 0,3 (default 0-1)")
+    ap.add_argument("--seeds", default="0-2", help="seeds: 0-2 or 0,3 (default 0-2)")
     ap.add_argument("--policy", default="dqn", help="policy spec (default dqn)")
     ap.add_argument("--no-ideal", action="store_true", help="skip the ideal-state reference row")
     ap.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
@@ -154,9 +161,7 @@ def main(argv: list[str] | None = None) -> int:
         starts = LAB_STARTS if scen == "lab" else random_starts(scen, args.random)
         missions += [(scen, st) for st in starts]
     tasks = [
-        dict(
-            level=lv, yaw_deg=args.yaw_deg, scenario=sc, start=st, seed=sd, policy=args.policy
-        )
+        dict(level=lv, yaw_deg=args.yaw_deg, scenario=sc, start=st, seed=sd, policy=args.policy)
         for lv in levels
         for sc, st in missions
         for sd in seeds

@@ -31,9 +31,9 @@ filter and a body-velocity estimate from stance-leg odometry and the acceleromet
   after 30 ms, measured at 0.2 m/s on flat ground). The remaining slip of the settled feet
   enters the estimate as it would on the robot: it reads a little less forward speed than the
   truth, so the achieved speed tends to overshoot a forward and undershoot a backward command
-  (``benchmarks/bench_walk.py``; docs/body.md). With no settled foot the acceleration alone carries the
-  estimate. The vertical component (unused by the controller) is biased by the stance phase the
-  settled feet sample.
+  (``benchmarks/bench_walk.py``; docs/body.md). With no settled foot the acceleration alone
+  carries the estimate. The vertical component (unused by the controller) is biased by the
+  stance phase the settled feet sample.
 
 Noise constants (:class:`ImuNoise` defaults): InvenSense MPU-6000/6050 Product Specification
 rev. 3.4: gyro rate noise spectral density 0.005 °/s/√Hz, accelerometer noise power spectral
@@ -119,6 +119,8 @@ def estimate_step(
     gyro: np.ndarray,
     accel: np.ndarray,
     feet: np.ndarray,
+    trunk_pos: np.ndarray,
+    trunk_rot: np.ndarray,
     touch: np.ndarray,
     joint_vel: np.ndarray,
     feet_prev: np.ndarray,
@@ -127,7 +129,9 @@ def estimate_step(
     """One period of the estimator (module docstring). Constants ``k (E_SIZE,)``; state ``s
     (S_SIZE,)`` (updated: the attitude in ``s[S_ROLL]``, ``s[S_PITCH]``, the velocity in
     ``s[S_V:S_V+3]``); standard normals ``w (18,)``; the true ``gyro`` (rad/s) and ``accel``
-    (m/s²) (3,); ``feet (4, 3)`` the true foot positions in the trunk frame (m) and ``touch (4,)``
+    (m/s²) (3,); ``feet (4, 3)`` the true foot positions (world, m), ``trunk_pos (3,)`` and
+    ``trunk_rot (3, 3)`` the trunk's position and rotation (trunk → world), so that
+    ``trunk_rotᵀ (foot − trunk_pos)`` is a foot in the trunk frame, and ``touch (4,)``
     their contact forces (N, > 0 in contact); ``joint_vel (12,)`` the joint rates (rad/s; per leg
     abduction, hip, knee); ``feet_prev (4, 4)``: the measured positions of the period before and
     the periods in contact so far (updated). Output: the noisy ``gyro_out (3,)``."""
@@ -161,10 +165,12 @@ def estimate_step(
     n = 0
     ox = oy = oz = 0.0
     fw = k[E_FOOT_W]
+    R = trunk_rot
     for i in range(4):
-        px = feet[i, 0] + fw * w[6 + 3 * i]
-        py = feet[i, 1] + fw * w[7 + 3 * i]
-        pz = feet[i, 2] + fw * w[8 + 3 * i]
+        dx, dy, dz = feet[i, 0] - trunk_pos[0], feet[i, 1] - trunk_pos[1], feet[i, 2] - trunk_pos[2]
+        px = R[0, 0] * dx + R[1, 0] * dy + R[2, 0] * dz + fw * w[6 + 3 * i]
+        py = R[0, 1] * dx + R[1, 1] * dy + R[2, 1] * dz + fw * w[7 + 3 * i]
+        pz = R[0, 2] * dx + R[1, 2] * dy + R[2, 2] * dz + fw * w[8 + 3 * i]
         # periods in contact so far: a foot that has just touched down still slides and sinks
         age = feet_prev[i, 3] + 1.0 if touch[i] > 0.0 else 0.0
         if age > k[E_SETTLE]:
@@ -247,12 +253,15 @@ class StateEstimator:
         gyro: np.ndarray,
         accel: np.ndarray,
         feet: np.ndarray,
+        trunk_pos: np.ndarray,
+        trunk_rot: np.ndarray,
         touch: np.ndarray,
         joint_vel: np.ndarray,
     ) -> None:
         """Advance one period (after :meth:`start`) with the true gyro (rad/s) and accelerometer
-        (m/s²), (3,) each, the foot positions ``(4, 3)`` in the trunk frame (m), the feet's
-        contact forces ``(4,)`` (N) and the joint rates ``(12,)`` (rad/s); all float64."""
+        (m/s²), (3,) each, the foot positions ``(4, 3)`` (world, m), the trunk's position ``(3,)``
+        and rotation matrix ``(3, 3)`` (trunk → world), the feet's contact forces ``(4,)`` (N) and
+        the joint rates ``(12,)`` (rad/s); all float64 (:func:`estimate_step`)."""
         if self._i == len(self._block):
             self._block = self.rng.standard_normal((BLOCK, _NOISE))
             self._i = 0
@@ -263,6 +272,8 @@ class StateEstimator:
             gyro,
             accel,
             feet,
+            trunk_pos,
+            trunk_rot,
             touch,
             joint_vel,
             self.feet_prev,

@@ -138,7 +138,6 @@ class Walker:
             if est is None
             else RobotState(gyro=est.gyro, velocity=est.velocity)
         )
-        self._feet_trunk = np.zeros((4, 3))  # foot positions in the trunk frame (estimator input)
         self._quat = world.sensor("imu_quat")
         m, d = self.model, self.data
         self._act = _as_slice(world.actuator_ids)
@@ -231,9 +230,10 @@ class Walker:
         if est is not None:
             if not est.started:
                 est.start(roll, pitch)
-            feet_b = self._feet_trunk
-            np.matmul(self._rec[2] - self._xpos_trunk, self._xmat_trunk, out=feet_b)  # Rᵀ(p − c)
-            est.update(self._gyro, self._accel, feet_b, self._rec[3], self._rec[1])
+            rec = self._rec
+            est.update(
+                self._gyro, self._accel, rec[2], self._xpos_trunk, self._xmat_trunk, rec[3], rec[1]
+            )
             st.roll, st.pitch = est.roll, est.pitch
         self._ctrl[self._act] = self.controller.step(self.t, st, cmd)
         m, step, dt = self.model, self._mj_step, self.dt

@@ -26,6 +26,14 @@ FEET = np.array(
 )
 
 
+#: The trunk at the world origin, unrotated: world = trunk frame.
+AT_ORIGIN = (np.zeros(3), np.eye(3))
+
+
+def _rot_z(a: float) -> np.ndarray:
+    return np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0, 0, 1]])
+
+
 def _gravity(roll: float, pitch: float) -> np.ndarray:
     """The accelerometer at rest at ``roll``, ``pitch`` (trunk frame, +g up)."""
     cp = math.cos(pitch)
@@ -33,9 +41,9 @@ def _gravity(roll: float, pitch: float) -> np.ndarray:
 
 
 def test_noise_parameters_are_ranged():
-    with pytest.raises(QuadgslError, match="imu.gyro_bias_sigma"):
+    with pytest.raises(QuadgslError, match=r"imu\.gyro_bias_sigma"):
         ImuNoise(gyro_bias_sigma=-0.1)
-    with pytest.raises(QuadgslError, match="imu.attitude_tau_s"):
+    with pytest.raises(QuadgslError, match=r"imu\.attitude_tau_s"):
         ImuNoise(attitude_tau_s=0.0)
 
 
@@ -45,7 +53,7 @@ def test_attitude_filter_converges_to_the_accelerometer_tilt():
     roll, pitch = math.radians(4.0), math.radians(-3.0)  # pitch < 0: nose up
     zero, touch, q = np.zeros(3), np.zeros(4), np.zeros(12)
     for _ in range(3000):  # 30 s, fifteen time constants
-        est.update(zero, _gravity(roll, pitch), FEET, touch, q)
+        est.update(zero, _gravity(roll, pitch), FEET, *AT_ORIGIN, touch, q)
     assert est.roll == pytest.approx(roll, abs=1e-4)
     assert est.pitch == pytest.approx(pitch, abs=1e-4)
     assert np.allclose(est.gyro, 0.0)
@@ -57,20 +65,29 @@ def test_attitude_follows_the_gyro_between_corrections():
     est = StateEstimator(EXACT, DT, np.random.default_rng(0))
     est.start(0.0, 0.0)
     for _ in range(10):
-        est.update(np.array([0.5, 0.0, 0.0]), _gravity(0.0, 0.0), FEET, np.zeros(4), np.zeros(12))
+        est.update(
+            np.array([0.5, 0.0, 0.0]),
+            _gravity(0.0, 0.0),
+            FEET,
+            *AT_ORIGIN,
+            np.zeros(4),
+            np.zeros(12),
+        )
     assert 0.04 < est.roll < 0.05  # 0.5 rad/s for 0.1 s, pulled back by ~2.5 %
 
 
 def test_leg_odometry_gives_the_trunk_velocity():
-    """Settled stance feet moving backward at 0.2 m/s in the trunk frame: the trunk moves forward
-    at 0.2 m/s."""
+    """A trunk yawed by 0.4 rad moving 0.2 m/s along its own x over feet fixed on the ground: the
+    estimate is (0.2, 0, 0) in the trunk frame."""
     est = StateEstimator(EXACT, DT, np.random.default_rng(0))
     est.start(0.0, 0.0)
-    feet = FEET.copy()
+    rot = _rot_z(0.4)
+    pos = np.array([1.0, 2.0, 0.19])
+    feet_w = FEET @ rot.T + pos
     touch = np.array([10.0, 0.0, 0.0, 10.0])
     for _ in range(300):
-        feet[:, 0] -= 0.2 * DT
-        est.update(np.zeros(3), _gravity(0.0, 0.0), feet, touch, np.zeros(12))
+        pos = pos + rot @ np.array([0.2 * DT, 0.0, 0.0])
+        est.update(np.zeros(3), _gravity(0.0, 0.0), feet_w, pos, rot, touch, np.zeros(12))
     assert est.velocity == pytest.approx([0.2, 0.0, 0.0], abs=1e-9)
 
 
@@ -82,7 +99,14 @@ def test_a_foot_that_just_touched_down_does_not_count():
     feet = FEET.copy()
     for _ in range(5):  # 0.05 s: not more than the 0.05 s settling time
         feet[0, 0] += 0.5 * DT
-        est.update(np.zeros(3), _gravity(0.0, 0.0), feet, np.array([5.0, 0, 0, 0]), np.zeros(12))
+        est.update(
+            np.zeros(3),
+            _gravity(0.0, 0.0),
+            feet,
+            *AT_ORIGIN,
+            np.array([5.0, 0, 0, 0]),
+            np.zeros(12),
+        )
     assert np.allclose(est.velocity, 0.0)
 
 
@@ -91,7 +115,9 @@ def test_noise_and_bias_are_seeded():
         est = StateEstimator(ImuNoise(), DT, np.random.default_rng(seed))
         est.start(0.0, 0.0)
         for _ in range(50):
-            est.update(np.zeros(3), _gravity(0.0, 0.0), FEET, np.full(4, 10.0), np.zeros(12))
+            est.update(
+                np.zeros(3), _gravity(0.0, 0.0), FEET, *AT_ORIGIN, np.full(4, 10.0), np.zeros(12)
+            )
         return est.roll, est.gyro.copy()
 
     a, b, c = run(1), run(1), run(2)
@@ -113,9 +139,9 @@ def test_compiled_step_equals_its_python_source():
     touch, qd = np.array([3.0, 0.0, 1.0, 2.0]), rng.standard_normal(12)
     feet = FEET + 0.01 * rng.standard_normal((4, 3))
     e1, e2 = args
-    estimate_step(e1.constants, e1.state, w, gyro, accel, feet, touch, qd, e1.feet_prev, e1.gyro)
-    estimate_step.py_func(
-        e2.constants, e2.state, w, gyro, accel, feet, touch, qd, e2.feet_prev, e2.gyro
-    )
+    pos, rot = np.array([1.0, 2.0, 0.2]), _rot_z(0.4)
+    feet_w = feet @ rot.T + pos
+    for fn, e in ((estimate_step, e1), (estimate_step.py_func, e2)):
+        fn(e.constants, e.state, w, gyro, accel, feet_w, pos, rot, touch, qd, e.feet_prev, e.gyro)
     np.testing.assert_array_equal(e1.state, e2.state)
     np.testing.assert_array_equal(e1.gyro, e2.gyro)

@@ -27,13 +27,13 @@ from quadgsl.sim.report import mission_config
 def test_pose_noise_outside_the_modelled_range_is_refused(sigma_xy, yaw_deg, tau, match):
     with pytest.raises(QuadgslError, match=match):
         check_pose_noise(sigma_xy, yaw_deg, tau)
-    with pytest.raises(QuadgslError, match="mission.pose_"):
+    with pytest.raises(QuadgslError, match=r"mission\.pose_"):
         MissionConfig(pose_sigma_xy=sigma_xy, pose_sigma_yaw_deg=yaw_deg, pose_tau_s=tau)
 
 
 def test_state_names():
     assert check_state("ideal") == "ideal"
-    with pytest.raises(QuadgslError, match="mission.state='exact'.*ideal, estimated"):
+    with pytest.raises(QuadgslError, match=r"mission\.state='exact'.*ideal, estimated"):
         MissionConfig(state="exact")
     assert MissionConfig().state == "estimated"
     cfg = mission_config({"state": "ideal", "pose_sigma_xy": "0.2"})
