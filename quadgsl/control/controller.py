@@ -86,9 +86,10 @@ _PAIR = tuple(0 if o == 0.0 else 1 for o in TROT_OFFSETS)
 class RobotState:
     """What the controller reads each period (estimated state).
 
-    roll, pitch (rad): trunk attitude from the IMU quaternion (ZYX Euler, pitch > 0 = nose down).
-    gyro (3,) rad/s: IMU angular rate, trunk frame. velocity (3,) m/s: trunk linear velocity in the
-    trunk frame (the simulator's free-joint velocity stands in for visual odometry).
+    roll, pitch (rad): trunk attitude (ZYX Euler, pitch > 0 = nose down). gyro (3,) rad/s: IMU
+    angular rate, trunk frame. velocity (3,) m/s: trunk linear velocity in the trunk frame (the
+    Raibert and slip-correction input). The walker fills it with the simulator's truth or with a
+    :class:`~quadgsl.control.estimator.StateEstimator`'s estimate (``state = ideal|estimated``).
     """
 
     roll: float = 0.0
