@@ -48,6 +48,7 @@ __all__ = [
     "WalkResult",
     "Walker",
     "check_seconds",
+    "make_estimator",
     "make_terrain",
     "record_period",
     "run_walk",
@@ -402,6 +403,17 @@ def _start_pose(
     return x, y, yaw
 
 
+def make_estimator(
+    state: str, dt: float, rng: np.random.Generator, imu: ImuNoise | None = None
+) -> StateEstimator | None:
+    """The :class:`StateEstimator` of ``state`` (``"estimated"``; ``None`` for ``"ideal"``) with
+    ``imu`` noise (default :class:`ImuNoise`) and control period ``dt``, drawing from a child of
+    ``rng`` (its own stream: ``rng``'s own draws are unchanged)."""
+    if check_state(state) == "ideal":
+        return None
+    return StateEstimator(imu or ImuNoise(), dt, rng.spawn(1)[0])
+
+
 def run_walk(
     terrain: Any = "flat",
     command: Sequence[float] = (0.2, 0.0, 0.0),
@@ -440,17 +452,8 @@ def run_walk(
     pose = _start_pose(spec, cmd, seconds, rng, params)
     world = build_world(spec, start=pose, timestep=timestep)
     n = int(round(seconds / config.dt))
-    estimator = None
-    if state == "estimated":  # its own stream: the start pose's draws are unchanged
-        estimator = StateEstimator(imu or ImuNoise(), config.dt, rng.spawn(1)[0])
-    walker = Walker(
-        world,
-        config,
-        body_control=body_control,
-        params=params,
-        log_capacity=n + 1,
-        estimator=estimator,
-    )
+    estimator = make_estimator(state, config.dt, rng, imu)
+    walker = Walker(world, config, body_control, params, log_capacity=n + 1, estimator=estimator)
     recorder = None
     if video:
         from quadgsl.sim.render import VideoRecorder  # local: mujoco rendering
