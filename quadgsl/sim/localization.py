@@ -1,5 +1,5 @@
-"""The robot's believed pose: truth + a slowly varying error, as an AMCL-class localizer on a known
-map gives it (``--state estimated``).
+"""The state modes (:data:`STATES`, :func:`make_estimator`) and the robot's believed pose: truth +
+a slowly varying error, as an AMCL-class localizer on a known map gives it (``--state estimated``).
 
 :class:`PoseError` holds the error ``(dx, dy, dyaw)`` (m, m, rad; world frame): three independent
 Ornstein-Uhlenbeck processes, stationary σ ``sigma_xy`` (per axis) and ``sigma_yaw``, correlation
@@ -18,6 +18,7 @@ import math
 import numpy as np
 
 from quadgsl import QuadgslError
+from quadgsl.control.estimator import ImuNoise, StateEstimator
 
 __all__ = [
     "MAX_SIGMA_XY",
@@ -27,6 +28,7 @@ __all__ = [
     "PoseError",
     "check_pose_noise",
     "check_state",
+    "make_estimator",
 ]
 
 #: The state modes: the simulator's truth, or the estimates of this module and
@@ -47,6 +49,17 @@ def check_state(state: str, name: str = "state") -> str:
     if state not in STATES:
         raise QuadgslError(f"{name}={state!r}: choose one of {', '.join(STATES)}")
     return state
+
+
+def make_estimator(
+    state: str, dt: float, rng: np.random.Generator, imu: ImuNoise | None = None
+) -> StateEstimator | None:
+    """The :class:`StateEstimator` of ``state`` (``"estimated"``; ``None`` for ``"ideal"``) with
+    ``imu`` noise (default :class:`ImuNoise`) and control period ``dt``, drawing from a child of
+    ``rng`` (its own stream: ``rng``'s own draws are unchanged)."""
+    if check_state(state) == "ideal":
+        return None
+    return StateEstimator(imu or ImuNoise(), dt, rng.spawn(1)[0])
 
 
 def check_pose_noise(

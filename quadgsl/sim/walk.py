@@ -36,7 +36,7 @@ from quadgsl.control.config import ControllerConfig
 from quadgsl.control.controller import Controller, RobotState, check_command
 from quadgsl.control.estimator import ImuNoise, StateEstimator
 from quadgsl.robot.world import World, build_world
-from quadgsl.sim.localization import check_state
+from quadgsl.sim.localization import check_state, make_estimator
 from quadgsl.sim.walk_log import LOG_FIELDS, WalkLog, record_period
 from quadgsl.sim.walk_metrics import WalkResult, walk_metrics
 from quadgsl.terrain.spec import TerrainSpec
@@ -48,7 +48,6 @@ __all__ = [
     "WalkResult",
     "Walker",
     "check_seconds",
-    "make_estimator",
     "make_terrain",
     "record_period",
     "run_walk",
@@ -129,16 +128,12 @@ class Walker:
                 f"controller period {self.dt} s (loop.rate_hz={self.config.loop.rate_hz}) must be "
                 f"a whole multiple of the physics step {world.timestep} s"
             )
-        #: the true IMU signals (views of the sensor data) and the estimator fed with them
+        # the true IMU signals (views of the sensor data); the controller reads them or the estimate
         self._gyro, self._vel = world.sensor("imu_gyro"), world.sensor("trunk_vel")
         self._accel = world.sensor("imu_accel")
-        self.estimator = estimator
-        est = estimator
-        self.state = (
-            RobotState(gyro=self._gyro, velocity=self._vel)
-            if est is None
-            else RobotState(gyro=est.gyro, velocity=est.velocity)
-        )
+        self.estimator = est = estimator
+        g, v = (self._gyro, self._vel) if est is None else (est.gyro, est.velocity)
+        self.state = RobotState(gyro=g, velocity=v)
         self._quat = world.sensor("imu_quat")
         m, d = self.model, self.data
         self._act = _as_slice(world.actuator_ids)
@@ -401,17 +396,6 @@ def _start_pose(
     x = float(np.clip(lx / 2 - wx / 2 + jx, 0.5, lx - 0.5))
     y = float(np.clip(ly / 2 - wy / 2 + jy, 0.5, ly - 0.5))
     return x, y, yaw
-
-
-def make_estimator(
-    state: str, dt: float, rng: np.random.Generator, imu: ImuNoise | None = None
-) -> StateEstimator | None:
-    """The :class:`StateEstimator` of ``state`` (``"estimated"``; ``None`` for ``"ideal"``) with
-    ``imu`` noise (default :class:`ImuNoise`) and control period ``dt``, drawing from a child of
-    ``rng`` (its own stream: ``rng``'s own draws are unchanged)."""
-    if check_state(state) == "ideal":
-        return None
-    return StateEstimator(imu or ImuNoise(), dt, rng.spawn(1)[0])
 
 
 def run_walk(
