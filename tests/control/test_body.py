@@ -148,8 +148,10 @@ def test_lateral_walk_on_rough_ground_body_control_removes_pitch_wobble():
     `quadgsl posture`."""
     from quadgsl.sim.walk import run_walk
 
-    on = run_walk("rough", (0.0, 0.1, 0.0), seconds=20.0, seed=3, body_control=True).metrics
-    off = run_walk("rough", (0.0, 0.1, 0.0), seconds=20.0, seed=3, body_control=False).metrics
+    # the controller's own effect, on the true attitude (docs/body.md: the estimated state's)
+    cmd = (0.0, 0.1, 0.0)
+    on = run_walk("rough", cmd, seconds=20.0, seed=3, body_control=True, state="ideal").metrics
+    off = run_walk("rough", cmd, seconds=20.0, seed=3, body_control=False, state="ideal").metrics
     assert not on["fell"] and not off["fell"]
     assert on["pitch_rms_deg"] < 0.6 * off["pitch_rms_deg"]
     assert on["roll_rms_deg"] < 0.6 * off["roll_rms_deg"]
