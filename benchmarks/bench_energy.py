@@ -57,7 +57,8 @@ def _one(job):
     from quadgsl.control.config import ControllerConfig
     from quadgsl.robot.params import DEFAULT_PARAMS
     from quadgsl.robot.world import build_world
-    from quadgsl.sim.walk import Walker, WalkParams, _start_pose, make_terrain
+    from quadgsl.sim.walk import Walker, WalkParams, make_terrain
+    from quadgsl.sim.walk_params import start_pose
 
     robot, name, terrain, seed, seconds, extra = job
     armature, overrides = ROBOTS[robot]
@@ -71,7 +72,7 @@ def _one(job):
     cmd = COMMANDS[name]
     wp = WalkParams()
     spec = make_terrain(terrain, cmd, seconds, seed, wp)
-    pose = _start_pose(spec, cmd, seconds, np.random.default_rng(seed), wp)
+    pose = start_pose(spec, cmd, seconds, np.random.default_rng(seed), wp)
     walker = Walker(build_world(spec, start=pose, params=params), cfg, log_capacity=1024)
     for _ in range(int(round(seconds / cfg.dt))):
         walker.step(cmd)

@@ -7,9 +7,12 @@
 * :func:`run_walk` — one walk with a constant body-frame command; returns a :class:`WalkResult`
   (metrics of ``quadgsl walk --json`` + the per-control-step logs).
 
-State estimation (documented stand-ins): roll/pitch from the ``imu_quat`` sensor (ZYX Euler), body
-rates from ``imu_gyro``, and the body-frame linear velocity from the ``trunk_vel`` velocimeter,
-i.e. the simulator's own free-body velocity standing in for the robot's visual odometry.
+State the controller reads (``state``): ``"ideal"`` gives it the simulator's truth: roll/pitch from
+the ``imu_quat`` sensor (ZYX Euler), body rates from ``imu_gyro`` and the body-frame linear velocity
+from the ``trunk_vel`` velocimeter; ``"estimated"`` (the default of :func:`run_walk`) passes the
+``imu_gyro``, ``imu_accel`` and ``trunk_vel`` signals through a
+:class:`~quadgsl.control.estimator.StateEstimator` (IMU noise and bias, complementary attitude
+filter, noisy body velocity). The logs and metrics always record the truth.
 
 Logs: one row per control period with the columns of :data:`quadgsl.sim.walk_log.LOG_FIELDS`;
 metrics: :mod:`quadgsl.sim.walk_metrics`.
@@ -20,7 +23,6 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from math import asin, atan2, isfinite
 from pathlib import Path
 from typing import Any
@@ -31,12 +33,15 @@ from tqdm import tqdm
 from quadgsl import QuadgslError
 from quadgsl.control.config import ControllerConfig
 from quadgsl.control.controller import Controller, RobotState, check_command
+from quadgsl.control.estimator import ImuNoise, StateEstimator
 from quadgsl.robot.params import DEFAULT_PARAMS, RobotParams
 from quadgsl.robot.world import World, build_world
+from quadgsl.sim.localization import check_state, make_estimator
 from quadgsl.sim.replay import replay_arrays, walk_recorder
 from quadgsl.sim.walk_energy import EnergyMeter
 from quadgsl.sim.walk_log import LOG_FIELDS, WalkLog, record_period
 from quadgsl.sim.walk_metrics import WalkResult, walk_metrics
+from quadgsl.sim.walk_params import WalkParams, check_seconds, make_terrain, start_pose
 from quadgsl.terrain.spec import TerrainSpec
 
 __all__ = [
@@ -53,50 +58,14 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class WalkParams:
-    """Fall detection, metrics and map sizing of a walk."""
-
-    #: Trunk centre height above the ground below it under which the robot has fallen (m); the
-    #: standing height is 0.19 m and the belly (trunk bottom) would touch at ~0.035 m.
-    fall_height: float = 0.08
-    #: Trunk tilt (angle between trunk z and world z) beyond which the robot has fallen (deg).
-    fall_tilt_deg: float = 60.0
-    #: Metrics ignore this initial start-up (s): command ramp and gait transient.
-    startup_s: float = 2.0
-    #: Checks (fall, divergence, MuJoCo warnings) every this many control periods (0.1 s at 100 Hz).
-    check_every: int = 10
-    #: Smallest map side (m) for run_walk's generated terrains.
-    min_map_size: float = 6.0
-    #: Margin (m) kept between the expected path and the map edge.
-    map_margin: float = 2.0
-    #: Largest generated map side (m): bounds the heightfield size.
-    max_map_size: float = 30.0
-    #: Uniform noise (±) on the start yaw (rad) and on the start position (m), drawn from the seed,
-    #: so that seeds differ on flat ground too.
-    start_yaw_noise: float = 0.1
-    start_xy_noise: float = 0.1
-    #: Distance below which cost of transport is not reported (m): turning on the spot.
-    min_cot_distance: float = 0.2
-    #: Log the mechanical power and foot slip every control period (False: those columns are NaN,
-    #: saving ~10 µs per period for long missions that only need the pose).
-    log_power_slip: bool = True
-    #: Energetics from every physics step of a control period (exact, ~+10 µs per period) instead
-    #: of one step per period at an evenly cycling phase (the same means over a walk).
-    energy_every_step: bool = False
-    #: Longest walk run_walk accepts (s): bounds the preallocated log (12 floats per 10 ms).
-    max_seconds: float = 3600.0
-    #: Video frame rate (fps) and size (px).
-    video_fps: float = 30.0
-    video_size: tuple[int, int] = (640, 480)
-
-
 class Walker:
     """The controller driving ``world`` one control period at a time (module docstring).
 
     ``step(command)``: ``command = (vx, vy, wz)`` in the trunk frame (m/s, m/s, rad/s), checked
     against the gait's limits. Raises QuadgslError when the simulation diverges (NaN state or a
     MuJoCo warning counter rising). ``fallen`` is set once the robot falls (it keeps stepping).
+    ``estimator``: the controller reads its estimate of the IMU and velocity signals (module
+    docstring); ``None``: the truth.
     """
 
     def __init__(
@@ -106,6 +75,7 @@ class Walker:
         body_control: bool = True,
         params: WalkParams = WalkParams(),
         log_capacity: int = 1024,
+        estimator: StateEstimator | None = None,
     ) -> None:
         import mujoco  # local: after quadgsl.robot.world chose the GL backend (see there)
 
@@ -126,7 +96,12 @@ class Walker:
                 f"controller period {self.dt} s (loop.rate_hz={self.config.loop.rate_hz}) must be "
                 f"a whole multiple of the physics step {world.timestep} s"
             )
-        self.state = RobotState(gyro=world.sensor("imu_gyro"), velocity=world.sensor("trunk_vel"))
+        # the true IMU signals (views of the sensor data); the controller reads them or the estimate
+        self._gyro, self._vel = world.sensor("imu_gyro"), world.sensor("trunk_vel")
+        self._accel = world.sensor("imu_accel")
+        self.estimator = est = estimator
+        g, v = (self._gyro, self._vel) if est is None else (est.gyro, est.velocity)
+        self.state = RobotState(gyro=g, velocity=v)
         self._quat = world.sensor("imu_quat")
         m, d = self.model, self.data
         self._act = _as_slice(world.actuator_ids)
@@ -143,6 +118,7 @@ class Walker:
         self._body = world.trunk_body_id
         # the hot loop reads through cached views of the MjData buffers (fixed for its lifetime)
         self._ctrl, self._xpos_trunk, self._opt = d.ctrl, d.xpos[self._body], m.opt
+        self._xmat_trunk = d.xmat[self._body].reshape(3, 3)
         # views of the MjData buffers that record_period reads (slices: no copy per period)
         self._rec = (
             d.actuator_force[self._act],
@@ -176,6 +152,8 @@ class Walker:
         """Reset the world (``World.reset(pose)``), the controller and the log."""
         self.world.reset(pose)
         self.controller.reset()
+        if self.estimator is not None:
+            self.estimator.restart()
         self.reset_log()
 
     def reset_log(self) -> None:
@@ -220,6 +198,15 @@ class Walker:
             raise QuadgslError(
                 f"simulation diverged at t={self.t:.3f} s: NaN in the trunk orientation"
             )
+        est = self.estimator
+        if est is not None:
+            if not est.started:
+                est.start(roll, pitch)
+            rec = self._rec
+            est.update(
+                self._gyro, self._accel, rec[2], self._xpos_trunk, self._xmat_trunk, rec[3], rec[1]
+            )
+            st.roll, st.pitch = est.roll, est.pitch
         self._ctrl[self._act] = self.controller.step(self.t, st, cmd)
         m, step, dt = self.model, self._mj_step, self.dt
         t_expect = d.time + 0.5 * dt
@@ -246,8 +233,8 @@ class Walker:
             log.n,
             t,
             self._xpos_trunk,
-            st.velocity,
-            st.gyro,
+            self._vel,
+            self._gyro,
             yaw,
             roll,
             pitch,
@@ -337,60 +324,6 @@ def _as_slice(idx: np.ndarray) -> slice | np.ndarray:
     return idx
 
 
-def check_seconds(value: Any, name: str = "seconds", max_seconds: float | None = None) -> float:
-    """``value`` as a positive finite number of seconds (at most ``max_seconds``), or a
-    QuadgslError naming ``name``."""
-    try:
-        seconds = float(value)
-    except (TypeError, ValueError):
-        raise QuadgslError(f"{name} must be a number, got {value!r}") from None
-    if not (seconds > 0 and math.isfinite(seconds)):
-        raise QuadgslError(f"{name} must be positive, got {value}")
-    if max_seconds is not None and seconds > max_seconds:
-        raise QuadgslError(f"{name}={seconds} exceeds the longest walk, {max_seconds} s")
-    return seconds
-
-
-def make_terrain(
-    terrain: str | TerrainSpec,
-    command: Sequence[float],
-    seconds: float,
-    seed: int,
-    params: WalkParams = WalkParams(),
-) -> TerrainSpec:
-    """A ``TerrainSpec`` for ``terrain``: a TerrainSpec is returned unchanged; ``"flat"`` or
-    ``"rough"`` gives a square map (side from the expected path length, within
-    ``[min_map_size, max_map_size]``) with the rough bumps drawn from ``seed``."""
-    if isinstance(terrain, TerrainSpec):
-        return terrain
-    if terrain not in ("flat", "rough"):
-        raise QuadgslError(f"unknown terrain {terrain!r}; choose flat or rough")
-    vx, vy, _ = command
-    path = math.hypot(vx, vy) * seconds
-    side = min(max(params.min_map_size, path + 2 * params.map_margin), params.max_map_size)
-    side = float(math.ceil(side))
-    return TerrainSpec(size=(side, side), kind=terrain, seed=int(seed))
-
-
-def _start_pose(
-    spec: TerrainSpec,
-    command: Sequence[float],
-    seconds: float,
-    rng: np.random.Generator,
-    params: WalkParams,
-) -> tuple[float, float, float]:
-    """Start so that the expected straight path is centred on the map; seed-dependent jitter."""
-    lx, ly = spec.size
-    vx, vy, _ = command
-    yaw = float(rng.uniform(-params.start_yaw_noise, params.start_yaw_noise))
-    dx, dy = vx * seconds, vy * seconds
-    wx, wy = math.cos(yaw) * dx - math.sin(yaw) * dy, math.sin(yaw) * dx + math.cos(yaw) * dy
-    jx, jy = rng.uniform(-params.start_xy_noise, params.start_xy_noise, 2)
-    x = float(np.clip(lx / 2 - wx / 2 + jx, 0.5, lx - 0.5))
-    y = float(np.clip(ly / 2 - wy / 2 + jy, 0.5, ly - 0.5))
-    return x, y, yaw
-
-
 def _drive(
     walker: Walker,
     cmd: tuple[float, float, float],
@@ -440,6 +373,8 @@ def run_walk(
     timestep: float | None = None,
     robot_params: RobotParams | None = None,
     replay: bool = False,
+    state: str = "estimated",
+    imu: ImuNoise | None = None,
 ) -> WalkResult:
     """Walk for ``seconds`` of simulated time with the constant trunk-frame ``command (vx, vy, wz)``
     on ``terrain`` (``"flat"``, ``"rough"`` or a TerrainSpec); ``seed`` draws the rough bumps and
@@ -449,7 +384,9 @@ def run_walk(
     the physics step (s; default ``ArenaParams.timestep``), the control period a whole multiple of
     it. ``robot_params``: the robot (default ``RobotParams()``; e.g. ``leg_collisions=False``).
     ``replay``: also record the run for replay (``quadgsl.sim.replay``; its ``replay_*``
-    arrays join ``logs``). Raises QuadgslError for bad input or a diverged simulation."""
+    arrays join ``logs``). ``state``: ``"estimated"`` (the controller reads a
+    :class:`StateEstimator` with ``imu`` noise, default :class:`ImuNoise`, seeded from ``seed``) or
+    ``"ideal"`` (the truth). Raises QuadgslError for bad input or a diverged simulation."""
     wall0 = time.perf_counter()
     config = config or ControllerConfig()
     if not isinstance(config, ControllerConfig):
@@ -458,12 +395,14 @@ def run_walk(
     seconds = check_seconds(seconds, "seconds", params.max_seconds)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise QuadgslError(f"seed must be a non-negative integer, got {seed!r}")
+    check_state(state)
     rng = np.random.default_rng(int(seed))
     spec = make_terrain(terrain, cmd, seconds, int(seed), params)
-    pose = _start_pose(spec, cmd, seconds, rng, params)
+    pose = start_pose(spec, cmd, seconds, rng, params)
     world = build_world(spec, start=pose, params=robot_params or DEFAULT_PARAMS, timestep=timestep)
     n = int(round(seconds / config.dt))
-    walker = Walker(world, config, body_control=body_control, params=params, log_capacity=n + 1)
+    estimator = make_estimator(state, config.dt, rng, imu)
+    walker = Walker(world, config, body_control, params, log_capacity=n + 1, estimator=estimator)
     if replay:
         walker.recorder = walk_recorder(
             walker, pose, n + 1, seed=int(seed), command=list(cmd), body_control=body_control
