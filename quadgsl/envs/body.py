@@ -170,11 +170,7 @@ class GasSearchBodyEnv(gym.Env):
         if self.random_start:
             self.setup = self._prepare(self._random_start())
         self._close_mission()
-        self.mission = Mission(
-            self.setup,
-            controller_config=self.controller_config,
-            reward=partial(body_reward, cfg=self.reward_cfg),
-        )
+        self.mission = self._next_mission()
         obs, info = self.mission.reset(mission_seed)
         self._builder = ObservationBuilder(
             self.setup.occupancy, self.mission_cfg.cell, self.obs_cfg
@@ -214,6 +210,22 @@ class GasSearchBodyEnv(gym.Env):
         return prepare_mission(
             self.scenario, _SETUP_POLICY, start, self.mission_cfg, field=self.field
         )
+
+    def _next_mission(self) -> Mission:
+        """The mission of the next episode: the current one while the set-up is unchanged, else a
+        new one on :attr:`setup` that inherits the compiled world (``Mission.reset`` reuses a
+        world of the same terrain and robot instead of compiling one: most of a reset's cost)."""
+        old = self.mission
+        if old is not None and old.setup is self.setup:
+            return old
+        mission = Mission(
+            self.setup,
+            controller_config=self.controller_config,
+            reward=partial(body_reward, cfg=self.reward_cfg),
+        )
+        if old is not None:
+            mission.world = old.world
+        return mission
 
     def _random_start(self) -> tuple[float, float]:
         starts = self.setup.maps.free_starts()

@@ -136,10 +136,7 @@ class Mission:
         self._wall0 = time.perf_counter()
         self.seed = int(seed)
         sensor_rng, policy_rng = np.random.default_rng(seed).spawn(2)
-        x0, y0 = setup.start_xy
-        self.world: World = build_world(
-            self.terrain, start=(x0, y0, 0.0), params=setup.robot_params
-        )
+        self.world: World = self._start_world()
         # falls: the Walker's rule (trunk < 8 cm above ground or tilt > 60°); the mission reads no
         # power or slip, so the walker does not compute them in its control loop
         self.body = Walker(
@@ -300,6 +297,22 @@ class Mission:
         return res
 
     # ------------------------------------------------------------------ the episode
+    def _start_world(self) -> World:
+        """The world with the robot standing at the start: the compiled world of the previous
+        episode (``self.world``: same terrain and robot) reset in place, else a new build.
+        Compiling is most of a reset's cost; ``mj_resetData`` restores every state a new
+        ``MjData`` starts from, so the episode is the same either way."""
+        x0, y0 = self.setup.start_xy
+        world: World | None = getattr(self, "world", None)
+        if (
+            world is None
+            or world.terrain != self.terrain
+            or world.params != self.setup.robot_params
+        ):
+            return build_world(self.terrain, start=(x0, y0, 0.0), params=self.setup.robot_params)
+        world.reset((x0, y0, 0.0))
+        return world
+
     def _reset_state(self) -> None:
         self.t = -self.cfg.settle_s  # s since launch; negative while settling
         self.fell = False
