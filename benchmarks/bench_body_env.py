@@ -78,48 +78,69 @@ def _run_env(
     return sim / wall, sim / cpu
 
 
-def _run_env_autoreset(
-    scenario: str, starts: list[str], decisions: int, seed: int, agent: Any
-) -> float:
-    """Real-time factor of one env stepped as one sub-env of :func:`_run_vector`: ``decisions``
-    steps per start, the step after an episode's end resetting it (Gymnasium's next-step
+def _single_round(env: Any, decisions: int, seed: int, agent: Any) -> tuple[float, float]:
+    """Simulated and wall seconds of one env stepped as one sub-env of :func:`_vector_round`:
+    ``decisions`` steps, the step after an episode's end resetting it (Gymnasium's next-step
     autoreset; ``reset()`` draws the next mission seed from the env's generator)."""
-    from quadgsl.envs.body import GasSearchBodyEnv
-
-    sim = wall = 0.0
-    for start in starts:
-        env = GasSearchBodyEnv(
-            scenario=scenario, start=start, max_steps=decisions, **agent.env_options()
-        )
-        env.reset(seed=seed)  # as the vector run's untimed first reset
-        t0 = time.perf_counter()
-        obs, info = env.reset(seed=seed)
-        ended = False
-        for _ in range(decisions):
-            if ended:
-                obs, info = env.reset()
-                ended = False
-                continue
-            obs, _, terminated, truncated, info = env.step(agent.act(obs, info["action_mask"]))
-            ended = terminated or truncated
-            if ended:
-                sim += info["sim_seconds"]
-        if not ended:
-            sim += info["sim_seconds"]  # the episode still running
-        wall += time.perf_counter() - t0
-        env.close()
-    return sim / wall
+    sim = 0.0
+    t0 = time.perf_counter()
+    obs, info = env.reset(seed=seed)
+    ended = False
+    for _ in range(decisions):
+        if ended:
+            obs, info = env.reset()
+            ended = False
+            continue
+        obs, _, terminated, truncated, info = env.step(agent.act(obs, info["action_mask"]))
+        ended = terminated or truncated
+        if ended:
+            sim += info["sim_seconds"]
+    if not ended:
+        sim += info["sim_seconds"]  # the episode still running
+    return sim, time.perf_counter() - t0
 
 
-def _run_vector(
-    scenario: str, starts: list[str], decisions: int, procs: int, seed: int, agent: Any
-) -> float:
-    """Real-time factor of ``procs`` sub-envs on one start and seed each, per start in turn."""
+def _vector_round(
+    envs: Any, procs: int, decisions: int, seed: int, agent: Any
+) -> tuple[float, float, float]:
+    """Simulated, wall and policy seconds (the parent's share) of ``decisions`` vector steps of
+    ``procs`` sub-envs on one start and seed."""
+    sim = policy = 0.0
+    seeds: list[int | None] = [seed] * procs
+    t0 = time.perf_counter()
+    obs, info = envs.reset(seed=seeds)
+    for _ in range(decisions):
+        masks = info["action_mask"]
+        p0 = time.perf_counter()
+        actions = np.array([agent.act(obs[i], masks[i]) for i in range(procs)])
+        policy += time.perf_counter() - p0
+        obs, _, terminated, truncated, info = envs.step(actions)
+        ended = terminated | truncated
+        sim += float(np.sum(info["sim_seconds"][ended]))
+    sim += float(np.sum(info["sim_seconds"][~ended]))  # episodes still running
+    return sim, time.perf_counter() - t0, policy
+
+
+def _scaling(
+    scenario: str,
+    starts: list[str],
+    decisions: int,
+    procs: int,
+    seed: int,
+    agent: Any,
+    rounds: int,
+    ceiling_s: float = 0.0,
+) -> dict[str, Any]:
+    """``rounds`` interleaved rounds, each one env then ``procs`` sub-envs on every start (the
+    same load for both halves of a round); per round the real-time factors and their ratio, and
+    with ``ceiling_s`` > 0 the machine's two-process ceiling measured in the same round
+    (``bench_parallel_walk.py``'s walks of ``ceiling_s`` simulated seconds)."""
     import gymnasium as gym
 
     from quadgsl.envs.body import GasSearchBodyEnv
 
-    sim = wall = 0.0
+    singles, vectors = [], []
+    pool = _ceiling_pool() if ceiling_s > 0 else None
     for start in starts:
         fn = partial(
             GasSearchBodyEnv,
@@ -128,23 +149,67 @@ def _run_vector(
             max_steps=decisions,
             **agent.env_options(),
         )
-        envs = gym.vector.AsyncVectorEnv([fn] * procs)
-        seeds: list[int | None] = [seed] * procs
-        try:
-            envs.reset(seed=seeds)  # the sub-processes' JIT warm-up: not timed
-            t0 = time.perf_counter()
-            obs, info = envs.reset(seed=seeds)
-            for _ in range(decisions):
-                masks = info["action_mask"]
-                actions = np.array([agent.act(obs[i], masks[i]) for i in range(procs)])
-                obs, _, terminated, truncated, info = envs.step(actions)
-                ended = terminated | truncated
-                sim += float(np.sum(info["sim_seconds"][ended]))
-            sim += float(np.sum(info["sim_seconds"][~ended]))  # episodes still running
-            wall += time.perf_counter() - t0
-        finally:
+        env, envs = fn(), gym.vector.AsyncVectorEnv([fn] * procs)
+        env.reset(seed=seed)
+        envs.reset(seed=[seed] * procs)  # the sub-processes' JIT warm-up: not timed
+        singles.append(env)
+        vectors.append(envs)
+    table = []
+    try:
+        for _ in range(rounds):
+            one = np.zeros(2)
+            many = np.zeros(3)
+            for env, envs in zip(singles, vectors, strict=True):
+                one += _single_round(env, decisions, seed, agent)
+                many += _vector_round(envs, procs, decisions, seed, agent)
+            table.append(
+                {
+                    "env_rtf": one[0] / one[1],
+                    "vector_rtf": many[0] / many[1],
+                    "ratio": (many[0] / many[1]) / (one[0] / one[1]),
+                    "policy_share": many[2] / many[1],
+                    "ceiling": _ceiling(pool, ceiling_s) if pool is not None else None,
+                }
+            )
+    finally:
+        for env, envs in zip(singles, vectors, strict=True):
+            env.close()
             envs.close()
-    return sim / wall
+        if pool is not None:
+            pool.close()
+    ratios = [r["ratio"] for r in table]
+    mid = table[int(np.argsort(ratios)[len(ratios) // 2])]  # the median round (upper for even)
+    return {
+        "env_autoreset_rtf": mid["env_rtf"],
+        "vector_rtf": mid["vector_rtf"],
+        "vector_over_env": mid["ratio"],
+        "vector_over_env_max": max(ratios),
+        "vector_over_env_rounds": [round(r, 3) for r in ratios],
+        "vector_policy_share": mid["policy_share"],
+        "ceiling_rounds": [round(r["ceiling"], 3) for r in table if r["ceiling"] is not None],
+    }
+
+
+def _ceiling_pool() -> Any:
+    """Two warmed-up spawn workers for :func:`_ceiling`."""
+    import multiprocessing as mp
+
+    from bench_parallel_walk import walk
+
+    pool = mp.get_context("spawn").Pool(2)
+    pool.map(walk, [1.0, 1.0])
+    walk(1.0)
+    return pool
+
+
+def _ceiling(pool: Any, seconds: float) -> float:
+    """``bench_parallel_walk.py``'s scaling: 2 x one walk's wall time / two walks at once."""
+    from bench_parallel_walk import walk
+
+    one = walk(seconds)
+    t0 = time.perf_counter()
+    pool.map(walk, [seconds, seconds])
+    return 2 * one / (time.perf_counter() - t0)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -156,6 +221,17 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--decisions", type=int, default=30, help="decision budget (default 30)")
     ap.add_argument("--procs", type=int, default=2, help="AsyncVectorEnv processes (default 2)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--rounds", type=int, default=3, help="interleaved one-env / vector rounds (default 3)"
+    )
+    ap.add_argument(
+        "--ceiling",
+        type=float,
+        default=0.0,
+        metavar="SECONDS",
+        help="also measure the two-process ceiling in each round: bench_parallel_walk.py's "
+        "walks of SECONDS simulated seconds (default 0: not measured)",
+    )
     ap.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     args = ap.parse_args(argv)
 
@@ -172,24 +248,35 @@ def main(argv: list[str] | None = None) -> int:
     warm.close()
     mission_rtf, mission_cpu = _run_missions(args.scenario, args.starts, args.decisions, args.seed)
     env_rtf, env_cpu = _run_env(args.scenario, args.starts, args.decisions, args.seed, agent)
-    single_rtf = _run_env_autoreset(args.scenario, args.starts, args.decisions, args.seed, agent)
-    vector_rtf = _run_vector(
-        args.scenario, args.starts, args.decisions, args.procs, args.seed, agent
+    scaling = _scaling(
+        args.scenario,
+        args.starts,
+        args.decisions,
+        args.procs,
+        args.seed,
+        agent,
+        args.rounds,
+        args.ceiling,
     )
     out = {
         "scenario": args.scenario,
         "starts": args.starts,
         "decisions": args.decisions,
         "procs": args.procs,
+        "rounds": args.rounds,
         "run_mission_rtf": round(mission_rtf, 2),
         "env_rtf": round(env_rtf, 2),
-        "env_autoreset_rtf": round(single_rtf, 2),
-        "vector_rtf": round(vector_rtf, 2),
+        "env_autoreset_rtf": round(scaling["env_autoreset_rtf"], 2),
+        "vector_rtf": round(scaling["vector_rtf"], 2),
         "env_over_run_mission": round(env_rtf / mission_rtf, 3),
         "run_mission_rtf_cpu": round(mission_cpu, 2),
         "env_rtf_cpu": round(env_cpu, 2),
         "env_over_run_mission_cpu": round(env_cpu / mission_cpu, 3),
-        "vector_over_env": round(vector_rtf / single_rtf, 3),
+        "vector_over_env": round(scaling["vector_over_env"], 3),
+        "vector_over_env_max": round(scaling["vector_over_env_max"], 3),
+        "vector_over_env_rounds": scaling["vector_over_env_rounds"],
+        "vector_policy_share": round(scaling["vector_policy_share"], 4),
+        "ceiling_rounds": scaling["ceiling_rounds"],
         "load_average": [round(v, 2) for v in os.getloadavg()],
         "cpu_count": os.cpu_count(),
     }
