@@ -405,6 +405,22 @@ def _stdout() -> list[Case]:
     return [Case("closed stdout", ["fields", "info", "test_00"], codes=(0,), env={"_PIPE": "1"})]
 
 
+def _physics() -> list[Case]:
+    """A physics fault: an impossible start velocity (the ``QUADGSL_TEST_INITIAL_VELOCITY`` hook of
+    :mod:`quadgsl.sim.faults`): MuJoCo's own reset (1e12 m/s) or a trunk faster than any robot
+    (1e3, 1e6 m/s; no MuJoCo warning) is one error, and no video, log or run folder is written."""
+    out = ["--video", "{tmp}/v.mp4"]
+    absent = ["{tmp}/v.mp4", "{tmp}/log.npz", "{tmp}/run"]
+    c: list[Case] = []
+    for v in ("0,0,1e12", "1e6,0,0", "0,0,1e3"):
+        env = {"QUADGSL_TEST_INITIAL_VELOCITY": v}
+        walk = ["walk", "--seconds", "2", "--no-progress", *out, "--log", "{tmp}/log.npz"]
+        run = [*RUN, *RUN_START, "--no-progress", *out, "--out", "{tmp}/run"]
+        for argv in (walk, run):
+            c.append(Case("impossible initial velocity", argv, absent=absent, env=env))
+    return c
+
+
 def cases(full_disk: Path | None) -> list[Case]:
     """The inputs of every class (``{tmp}`` is replaced by the case's folder; ``full_disk``: a
     full device to write to, or None to skip that class)."""
@@ -422,6 +438,7 @@ def cases(full_disk: Path | None) -> list[Case]:
         *_kinds(),
         *_valid(),
         *_stdout(),
+        *_physics(),
     ]
 
 

@@ -135,6 +135,7 @@ def run_mission(
     ``progress``: a tqdm bar over decisions on stderr."""
     mission = Mission(setup, setup.policy, video=video, controller_config=controller_config)
     bar = None
+    finished = False  # a failed or interrupted mission writes no video
     try:
         mission.reset(seed)
         if progress:
@@ -150,8 +151,9 @@ def run_mission(
             mission.step(mission.policy_heading())
             if bar is not None:
                 bar.update(1)
+        finished = True
     finally:
         if bar is not None:
             bar.close()
-        mission.close()
+        mission.close(write_video=finished)
     return mission.result()

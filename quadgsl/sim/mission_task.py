@@ -245,11 +245,15 @@ class Mission:
         """Whether the episode has ended (:attr:`reason` is set)."""
         return bool(self.reason)
 
-    def close(self) -> None:
-        """Write the video of the episode so far (when recording) and release the renderer."""
+    def close(self, write_video: bool = True) -> None:
+        """Write the video of the episode so far (when recording; ``write_video=False``: drop it,
+        as after a failed episode) and release the renderer."""
         if self._recorder is not None:
             recorder, self._recorder = self._recorder, None
-            recorder.close(self.t)
+            if write_video:
+                recorder.close(self.t)
+            else:
+                recorder.rec.close()
 
     def result(self) -> MissionResult:
         """The outcome and logs of the episode so far (:class:`MissionResult`)."""

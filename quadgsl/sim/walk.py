@@ -32,6 +32,7 @@ from quadgsl import QuadgslError
 from quadgsl.control.config import ControllerConfig
 from quadgsl.control.controller import Controller, RobotState, check_command
 from quadgsl.robot.world import World, build_world
+from quadgsl.sim.faults import apply_initial_velocity, trunk_speed_fault
 from quadgsl.sim.walk_log import LOG_FIELDS, WalkLog, record_period
 from quadgsl.sim.walk_metrics import WalkResult, walk_metrics
 from quadgsl.terrain.spec import TerrainSpec
@@ -170,6 +171,7 @@ class Walker:
         self.steps = 0
         self.fallen = False
         self.log.n = 0
+        apply_initial_velocity(self.world)  # a test hook; no effect unless its variable is set
         self._feet_prev = self._rec[2].copy()
         self._contact_prev = self._rec[3].copy()
         self._warn0 = self._warnings()
@@ -257,6 +259,9 @@ class Walker:
             raise QuadgslError(f"simulation diverged at t={self.t:.3f} s: NaN/inf in the state")
         if self._warnings() > self._warn0:
             self._diverged("MuJoCo warning counters rose")
+        fault = trunk_speed_fault(self.world)
+        if fault:
+            self._diverged(fault)
         px, py, pz = self._xpos_trunk.tolist()
         zz = d.xmat[self._body][8]
         fall_h = self.params.fall_height
