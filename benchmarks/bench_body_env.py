@@ -8,22 +8,26 @@ world builds included, the one-off JIT warm-up excluded), the shipped DQN decidi
 - ``env``: the same missions through ``GasSearchBodyEnv`` (``reset(seed)``, ``step`` until the end,
   the agent acting on the env's observation); same decisions, so the same simulated seconds;
 - ``vector``: ``gymnasium.vector.AsyncVectorEnv`` over ``--procs`` processes, every sub-env on the
-  same start and seed, ``--decisions`` vector steps (finished episodes auto-reset), once per start;
+  same start and seed, ``--decisions`` vector steps (finished episodes auto-reset) per start;
 - ``env_autoreset``: one ``GasSearchBodyEnv`` doing what one sub-env of ``vector`` does (the same
-  start, seed and ``--decisions`` steps with the same auto-resets), once per start.
+  start, seed and ``--decisions`` steps with the same auto-resets) per start.
 
 ``vector_over_env`` is ``vector / env_autoreset``: both run the same work per process, so the ratio
 is the scaling over processes. The sub-envs are given identical work because ``AsyncVectorEnv``
 steps in lockstep: with different starts one worker idles while the other walks a longer decision
-(a diagonal or turning decision simulates up to twice the seconds of a straight one) or rebuilds
-its world, which bounds the speed-up below the number of processes whatever the env costs. The
-policy's torch runs on one thread in all figures, so its idle threads do not spin against the
-workers. The single-process figures are also given per CPU second of the process (``*_cpu``: less
-sensitive to other processes on a shared machine). The ratios come from the same process one
-after the other, so machine load affects them alike; the load average is printed with them.
+(a diagonal or turning decision simulates up to twice the seconds of a straight one), which bounds
+the speed-up below the number of processes whatever the env costs. ``env_autoreset`` and
+``vector`` alternate over ``--rounds`` rounds (each round both, on every start), so both halves
+of a round see the same machine load; the median round is reported with every round's ratio, and
+``--ceiling S`` also measures ``bench_parallel_walk.py``'s two-walk scaling (walks of S simulated
+seconds: the machine's two-process ceiling) in each round. ``vector_policy_share``: the part of
+the vector run's wall time the parent spends in the policy. The policy's torch runs on one thread
+in all figures, so its idle threads do not spin against the workers. The single-process figures
+are also given per CPU second of the process (``*_cpu``: less sensitive to other processes on a
+shared machine). The load average is printed with the figures.
 
     nice -n 5 python benchmarks/bench_body_env.py [--scenario lab] [--starts exp1 exp2]
-        [--decisions 30] [--procs 2] [--seed 0] [--json]
+        [--decisions 30] [--procs 2] [--seed 0] [--rounds 3] [--ceiling 60] [--json]
 """
 
 from __future__ import annotations
