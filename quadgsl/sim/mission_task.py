@@ -149,9 +149,7 @@ class Mission:
         # children 0 and 1 are the same whatever the count: the ideal state's streams are unchanged
         sensor_rng, policy_rng, imu_rng, pose_rng = np.random.default_rng(seed).spawn(4)
         x0, y0 = setup.start_xy
-        self.world: World = build_world(
-            self.terrain, start=(x0, y0, 0.0), params=setup.robot_params
-        )
+        self.world: World = self._start_world()
         # falls: the Walker's rule (trunk < 8 cm above ground or tilt > 60°); the mission reads no
         # power or slip, so the walker does not compute them in its control loop
         dt = (self.controller_config or ControllerConfig()).dt
@@ -270,11 +268,15 @@ class Mission:
         """Whether the episode has ended (:attr:`reason` is set)."""
         return bool(self.reason)
 
-    def close(self) -> None:
-        """Write the video of the episode so far (when recording) and release the renderer."""
+    def close(self, write_video: bool = True) -> None:
+        """Write the video of the episode so far (when recording; ``write_video=False``: drop it,
+        as after a failed episode) and release the renderer."""
         if self._recorder is not None:
             recorder, self._recorder = self._recorder, None
-            recorder.close(self.t)
+            if write_video:
+                recorder.close(self.t)
+            else:
+                recorder.rec.close()
 
     def result(self) -> MissionResult:
         """The outcome and logs of the episode so far (:class:`MissionResult`)."""
@@ -323,6 +325,22 @@ class Mission:
         return res
 
     # ------------------------------------------------------------------ the episode
+    def _start_world(self) -> World:
+        """The world with the robot standing at the start: the compiled world of the previous
+        episode (``self.world``: same terrain and robot) reset in place, else a new build.
+        Compiling is most of a reset's cost; ``mj_resetData`` restores every state a new
+        ``MjData`` starts from, so the episode is the same either way."""
+        x0, y0 = self.setup.start_xy
+        world: World | None = getattr(self, "world", None)
+        if (
+            world is None
+            or world.terrain != self.terrain
+            or world.params != self.setup.robot_params
+        ):
+            return build_world(self.terrain, start=(x0, y0, 0.0), params=self.setup.robot_params)
+        world.reset((x0, y0, 0.0))
+        return world
+
     def _reset_state(self) -> None:
         self.t = -self.cfg.settle_s  # s since launch; negative while settling
         self.fell = False

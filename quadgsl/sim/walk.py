@@ -36,6 +36,7 @@ from quadgsl.control.controller import Controller, RobotState, check_command
 from quadgsl.control.estimator import ImuNoise, StateEstimator
 from quadgsl.robot.params import DEFAULT_PARAMS, RobotParams
 from quadgsl.robot.world import World, build_world
+from quadgsl.sim.faults import apply_initial_velocity, trunk_speed_fault
 from quadgsl.sim.localization import check_state, make_estimator
 from quadgsl.sim.replay import replay_arrays, walk_recorder
 from quadgsl.sim.walk_energy import EnergyMeter
@@ -162,6 +163,7 @@ class Walker:
         self.fallen = False
         self.log.n = 0
         self.energy.clear()
+        apply_initial_velocity(self.world)  # a test hook; no effect unless its variable is set
         self._feet_prev = self._rec[2].copy()
         self._contact_prev = self._rec[3].copy()
         self._warn0 = self._warnings()
@@ -262,6 +264,9 @@ class Walker:
             raise QuadgslError(f"simulation diverged at t={self.t:.3f} s: NaN/inf in the state")
         if self._warnings() > self._warn0:
             self._diverged("MuJoCo warning counters rose")
+        fault = trunk_speed_fault(self.world)
+        if fault:
+            self._diverged(fault)
         px, py, pz = self._xpos_trunk.tolist()
         zz = d.xmat[self._body][8]
         fall_h = self.params.fall_height
