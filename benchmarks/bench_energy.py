@@ -57,10 +57,11 @@ def _one(job):
     from quadgsl.control.config import ControllerConfig
     from quadgsl.robot.params import DEFAULT_PARAMS
     from quadgsl.robot.world import build_world
+    from quadgsl.sim.localization import make_estimator
     from quadgsl.sim.walk import Walker, WalkParams, make_terrain
     from quadgsl.sim.walk_params import start_pose
 
-    robot, name, terrain, seed, seconds, extra = job
+    robot, name, terrain, seed, seconds, extra, state = job
     armature, overrides = ROBOTS[robot]
     overrides = {**overrides, **extra}
     params = DEFAULT_PARAMS
@@ -72,8 +73,14 @@ def _one(job):
     cmd = COMMANDS[name]
     wp = WalkParams()
     spec = make_terrain(terrain, cmd, seconds, seed, wp)
-    pose = start_pose(spec, cmd, seconds, np.random.default_rng(seed), wp)
-    walker = Walker(build_world(spec, start=pose, params=params), cfg, log_capacity=1024)
+    rng = np.random.default_rng(seed)  # the pose, then the estimator: run_walk's order
+    pose = start_pose(spec, cmd, seconds, rng, wp)
+    walker = Walker(
+        build_world(spec, start=pose, params=params),
+        cfg,
+        log_capacity=1024,
+        estimator=make_estimator(state, cfg.dt, rng, None),
+    )
     for _ in range(int(round(seconds / cfg.dt))):
         walker.step(cmd)
         if walker.fallen:
@@ -130,6 +137,12 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--set", action="append", default=[], metavar="NAME=VALUE", help="controller override"
     )
+    ap.add_argument(
+        "--state",
+        choices=("estimated", "ideal"),
+        default="estimated",
+        help="what the controller reads: the estimator (default, as walk) or the truth",
+    )
     ap.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     args = ap.parse_args(argv)
     seeds = seeds_arg(ap, args.seeds)
@@ -141,7 +154,7 @@ def main(argv=None) -> int:
     robots = list(ROBOTS) if args.robot == "both" else [args.robot]
     terrains = [t for t in args.terrains.split(",") if t]
     jobs = [
-        (r, c, t, s, args.seconds, extra)
+        (r, c, t, s, args.seconds, extra, args.state)
         for r in robots
         for t in terrains
         for c in COMMANDS
@@ -161,6 +174,7 @@ def main(argv=None) -> int:
                 "seconds": args.seconds,
                 "seeds": list(seeds),
                 "overrides": extra,
+                "state": args.state,
                 "wall_s": wall,
                 "summary": summary,
                 "rows": [

@@ -25,13 +25,21 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 
-def full_stack_speed(world, seconds: float, start, command=(0.2, 0.0, 0.0)) -> dict:
+def full_stack_speed(
+    world, seconds: float, start, command=(0.2, 0.0, 0.0), state: str = "estimated"
+) -> dict:
     """Walk ``seconds`` from ``start`` with the full stack, timed (process CPU and wall), after one
     warm-up period (the first call loads or compiles the numba-compiled controller and log row:
-    a one-off per process, not a per-period cost); then :func:`period_breakdown`."""
+    a one-off per process, not a per-period cost); then :func:`period_breakdown`. ``state``:
+    what the controller reads (``estimated``: the state estimator, as walks and missions do)."""
+    import numpy as np
+
+    from quadgsl.control.config import ControllerConfig
+    from quadgsl.sim.localization import make_estimator
     from quadgsl.sim.walk import Walker
 
-    walker = Walker(world, log_capacity=int(seconds * 100) + 10)  # 100 Hz control
+    est = make_estimator(state, ControllerConfig().dt, np.random.default_rng(0), None)
+    walker = Walker(world, log_capacity=int(seconds * 100) + 10, estimator=est)  # 100 Hz control
     walker.step(command)  # warm-up
     walker.reset(start)
     n = int(round(seconds / walker.dt))
