@@ -13,12 +13,22 @@ every ``Δ`` s, the state after ``j`` samples is ``target + (state − target) �
 
 Noise: the standard normal draws ``z`` are arguments (drawn by the caller from its own
 generator), so a batch and N scalar sensors fed the same draws give the same readings.
+
+Means of ``k`` readings (the ``*_mean_read`` functions): the reading a grid cell records is the
+mean of ``k`` samples; these draw that mean directly from one standard normal per value (two
+for a wind), a Gaussian with the mean and variance of the mean of ``k`` per-sample readings
+(exact for the linear, unclamped part; the clamp at 0 of a PID or an anemometer speed enters
+through the moments of the rectified Gaussian; NDIR rounding enters as a uniform error of one
+resolution step). The MOX inversion is not linear, so its samples are drawn one by one.
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.special import ndtr
 
 #: smallest concentration (ppm) the MOX power law is evaluated at (below: clean air).
 _PPM_FLOOR = 1e-12
@@ -121,6 +131,61 @@ def mox_ppm(
     return out
 
 
+# -------------------------------------------------------------------------- means of k
+def rectified_moments(mean: ArrayLike, sigma: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(E[X⁺], E[(X⁺)²])`` of ``X⁺ = max(0, X)``, ``X ~ N(mean, sigma²)``, ``sigma > 0``."""
+    m = np.asarray(mean)
+    u = m / sigma
+    cdf = ndtr(u)
+    pdf = np.exp(-0.5 * u * u) * (1.0 / math.sqrt(2.0 * math.pi))
+    m1: np.ndarray = m * cdf + sigma * pdf
+    m2: np.ndarray = (m * m + sigma * sigma) * cdf + (m * sigma) * pdf
+    return m1, m2
+
+
+def pid_mean_read(level: ArrayLike, z: ArrayLike, noise_ppm: float, k: int) -> np.ndarray:
+    """The mean (ppm, never negative) of ``k`` PID readings of mean state ``level``, from one
+    standard normal draw ``z`` per value (module docstring)."""
+    m1, m2 = rectified_moments(np.asarray(level, dtype=np.float64), noise_ppm)
+    sd = np.sqrt(np.maximum(m2 - m1 * m1, 0.0) / k)
+    out: np.ndarray = np.maximum(0.0, m1 + sd * np.asarray(z))
+    return out
+
+
+def co2_mean_read(
+    level: ArrayLike, z: ArrayLike, noise_ppm: float, resolution_ppm: float, k: int
+) -> np.ndarray:
+    """The mean of ``k`` NDIR readings of mean plume excess ``level`` (ppm above the
+    background), from one standard normal draw ``z`` per value (module docstring)."""
+    sd = math.sqrt((noise_ppm**2 + resolution_ppm**2 / 12.0) / k)
+    out: np.ndarray = np.asarray(level, dtype=np.float64) + sd * np.asarray(z)
+    return out
+
+
+def anemometer_mean_read(
+    wind_xy: ArrayLike, z: ArrayLike, noise_speed: float, noise_direction: float, k: int
+) -> np.ndarray:
+    """The vector mean ``(..., 2)`` m/s of ``k`` anemometer readings of winds ``wind_xy
+    (..., 2)``, from two standard normal draws ``z (..., 2)`` per wind (along the wind, across
+    it). Per sample, speed ``S = max(0, s + σ_s z₁)`` and direction ``θ + σ_d z₂``; along the
+    wind the sample is ``S cos(σ_d z₂)``, across it ``S sin(σ_d z₂)`` (uncorrelated), so the mean
+    has mean ``E[S] e^(−σ_d²/2)`` along, 0 across, and variances ``(E[S²] (1 + e^(−2σ_d²))/2 −
+    E[S]² e^(−σ_d²)) / k`` along, ``E[S²] (1 − e^(−2σ_d²))/2 / k`` across. Computed in the dtype
+    of the inputs."""
+    w = np.asarray(wind_xy)
+    zz = np.asarray(z)
+    speed = np.hypot(w[..., 0], w[..., 1])
+    m1, m2 = rectified_moments(speed, noise_speed)
+    a, c2 = math.exp(-0.5 * noise_direction**2), math.exp(-2.0 * noise_direction**2)
+    along = a * m1 + np.sqrt(np.maximum(0.5 * (1 + c2) * m2 - a * a * m1 * m1, 0) / k) * zz[..., 0]
+    across = np.sqrt((0.5 * (1 - c2) / k) * m2) * zz[..., 1]
+    safe = np.where(speed > 0, speed, 1)
+    ux = np.where(speed > 0, w[..., 0] / safe, 1)
+    uy = w[..., 1] / safe
+    out: np.ndarray = np.stack([along * ux - across * uy, along * uy + across * ux], axis=-1)
+    return out
+
+
 # ----------------------------------------------------------------------------- anemometer
 def anemometer_read(
     wind_xy: ArrayLike,
@@ -144,7 +209,9 @@ def anemometer_read(
 
 
 __all__ = [
+    "anemometer_mean_read",
     "anemometer_read",
+    "co2_mean_read",
     "co2_read",
     "co2_update",
     "decay_factor",
@@ -153,6 +220,8 @@ __all__ = [
     "mox_steady_ratio",
     "mox_tau",
     "mox_update",
+    "pid_mean_read",
     "pid_read",
     "pid_update",
+    "rectified_moments",
 ]  # fmt: skip

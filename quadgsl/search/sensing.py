@@ -22,8 +22,15 @@ call):
   sensor state starts as on a mission: PID and NDIR at the first measured value, MOX in clean
   air).
 
-Sensor noise comes from a generator spawned from the environment's (``ideal`` never draws it, so
-ideal runs stay as they were).
+Noise (``draw``): by default (``mean``) the grid draws the noise of each cell *reading*, not of
+each sample: one float32 block of standard normals per step, one for the gas reading and two for
+the wind of each environment, with the mean and variance of the mean of the ``k`` per-sample
+readings (:func:`quadgsl.plume.sensor_batch.pid_mean_read` and its neighbours: exact in
+distribution for the Gaussian, unclamped part; the PID's and the anemometer's clamp at 0 enter
+through their moments, NDIR rounding as a uniform error). The body draws every sample
+(``samples``, kept for comparison; the MOX, whose inversion is not linear, always draws its
+samples). Sensor noise comes from a generator spawned from the environment's (``ideal`` never
+draws it, so ideal runs stay as they were).
 """
 
 from __future__ import annotations
@@ -48,6 +55,8 @@ SENSING_MODES = ("ideal", "robot")
 GAS_SENSORS = ("auto", "pid", "co2", "mox")
 #: k of the detection threshold: background mean + k · σ of the clean-air per-cell reading.
 THRESHOLD_K = 3.0
+#: how the grid draws the noise of a cell reading (module docstring).
+NOISE_DRAWS = ("mean", "samples")
 
 GasModel = PidSensor | Co2Sensor | MoxSensor
 
@@ -111,6 +120,7 @@ class _GasKind:
         )
         q = [float(sb.decay_factor(t, 1.0 / rate)) for t in taus]
         self.q_read = [qq**j for qq in q]  # [(moves, k)] per time constant
+        self.q_mean = [qr.mean(axis=1) for qr in self.q_read]  # [(moves,)]
         self.q_move = [qq**n for qq in q]  # [(moves,)]
 
     def initial(self, c: np.ndarray) -> np.ndarray:
@@ -119,11 +129,26 @@ class _GasKind:
             return np.full(c.shape, self.model.model.clean_air_ratio)
         return c
 
+    def sense_mean(
+        self, level: np.ndarray, c: np.ndarray, move: np.ndarray, z: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`sense` with the reading's noise drawn for the mean of the ``k`` samples, from
+        one standard normal ``z (n,)`` per reading (PID and NDIR only)."""
+        m = self.model
+        gap = level - c
+        mean_state = c + gap * self.q_mean[0][move]
+        new = c + gap * self.q_move[0][move]
+        if isinstance(m, Co2Sensor):
+            return sb.co2_mean_read(mean_state, z, m.noise_ppm, m.resolution_ppm, self.k), new
+        assert isinstance(m, PidSensor)
+        return sb.pid_mean_read(mean_state, z, m.noise_ppm, self.k), new
+
     def sense(
         self, level: np.ndarray, c: np.ndarray, move: np.ndarray, rng: np.random.Generator
     ) -> tuple[np.ndarray, np.ndarray]:
         """``(reading ppm above background (n,), new state (n,))`` after a move of kind ``move``
-        (0 orthogonal, 1 diagonal) towards true concentration ``c (n,)`` from state ``level``."""
+        (0 orthogonal, 1 diagonal) towards true concentration ``c (n,)`` from state ``level``,
+        each of the ``k`` recorded samples drawn."""
         m = self.model
         z = rng.standard_normal((len(c), self.k))
         if isinstance(m, MoxSensor):
@@ -149,7 +174,8 @@ class GridSensors:
 
     ``kinds (M,)``: the gas sensor kind of each map; ``move_s (2,)``: the durations (s) of an
     orthogonal and a diagonal move; ``window_s``: the final-approach window (s) a cell's reading
-    averages over; ``rng``: the noise generator."""
+    averages over; ``rng``: the noise generator; ``draw``: ``mean`` (the noise of each reading)
+    or ``samples`` (of each sample, as the body), module docstring."""
 
     def __init__(
         self,
@@ -158,8 +184,11 @@ class GridSensors:
         move_s: tuple[float, float],
         window_s: float,
         rng: np.random.Generator,
+        draw: str = "mean",
     ) -> None:
-        self.rng = rng
+        if draw not in NOISE_DRAWS:
+            raise QuadgslError(f"unknown noise draw {draw!r} (one of {', '.join(NOISE_DRAWS)})")
+        self.rng, self.draw = rng, draw
         durations = np.asarray(move_s, dtype=np.float64)
         names = sorted(set(kinds))
         self.kinds = [_GasKind(k, durations, window_s) for k in names]
@@ -183,18 +212,42 @@ class GridSensors:
         ``map_id`` after a move (``move (n,)``: 0 orthogonal, 1 diagonal; None: the episode
         start) towards the true cell values ``c (n,)`` ppm and ``w (n, 2)`` m/s."""
         c = np.asarray(c, dtype=np.float64)
+        w = np.asarray(w, dtype=np.float32)
+        if self.draw == "samples":
+            gas = self._gas(idx, map_id, c, move, None)
+            return gas, self._wind(w)
+        z = self.rng.standard_normal((3, len(idx)), dtype=np.float32)
+        gas = self._gas(idx, map_id, c, move, z[0])
+        an = self.anemometer
+        wind = sb.anemometer_mean_read(
+            w, z[1:].T, an.noise_speed, an.noise_direction, self.k_wind
+        ).astype(np.float32, copy=False)
+        return gas, wind
+
+    def _gas(
+        self,
+        idx: np.ndarray,
+        map_id: np.ndarray,
+        c: np.ndarray,
+        move: np.ndarray | None,
+        z: np.ndarray | None,
+    ) -> np.ndarray:
+        """The gas readings of :meth:`sense` (``z (n,)``: one draw per reading for the ``mean``
+        draws of a PID / NDIR; None: every sample drawn); updates the sensor states."""
         gas = np.empty(len(idx))
         mv = np.zeros(len(idx), dtype=np.int64) if move is None else move
-        groups = (
-            [(self.kinds[0], slice(None))]
-            if len(self.kinds) == 1
-            else [(g, self.map_kind[map_id] == i) for i, g in enumerate(self.kinds)]
-        )
+        if len(self.kinds) == 1:
+            groups: list[tuple[_GasKind, Any]] = [(self.kinds[0], slice(None))]
+        else:
+            groups = [(g, self.map_kind[map_id] == i) for i, g in enumerate(self.kinds)]
         for g, sel in groups:
             cs = c[sel]
             level = g.initial(cs) if move is None else self.level[idx[sel]]
-            gas[sel], self.level[idx[sel]] = g.sense(level, cs, mv[sel], self.rng)
-        return gas, self._wind(np.asarray(w, dtype=np.float32))
+            if z is None or g.kind == "mox":
+                gas[sel], self.level[idx[sel]] = g.sense(level, cs, mv[sel], self.rng)
+            else:
+                gas[sel], self.level[idx[sel]] = g.sense_mean(level, cs, mv[sel], z[sel])
+        return gas
 
     def _wind(self, w: np.ndarray) -> np.ndarray:
         """The wind reading ``(n, 2)``: the vector mean of the anemometer's samples over the

@@ -86,7 +86,7 @@ def scalar_moves(kind: str, cs: list[float], moves: list[int], z_gas: np.ndarray
 def test_batched_gas_readings_equal_the_scalar_sensor_on_the_same_draws(kind: str) -> None:
     cs = [0.0, 3.0, 40.0, 0.5, 0.0]
     moves = [0, 1, 0, 1]
-    sensors = GridSensors([kind], 1, MOVE_S, WINDOW_S, np.random.default_rng(11))
+    sensors = GridSensors([kind], 1, MOVE_S, WINDOW_S, np.random.default_rng(11), "samples")
     twin = np.random.default_rng(11)  # the same draws, in the batch's order
     got, z_gas = [], []
     for j, c in enumerate(cs):
@@ -101,7 +101,7 @@ def test_batched_gas_readings_equal_the_scalar_sensor_on_the_same_draws(kind: st
 
 
 def test_batched_wind_reading_equals_the_scalar_anemometer_on_the_same_draws() -> None:
-    sensors = GridSensors(["pid"], 3, MOVE_S, WINDOW_S, np.random.default_rng(4))
+    sensors = GridSensors(["pid"], 3, MOVE_S, WINDOW_S, np.random.default_rng(4), "samples")
     twin = np.random.default_rng(4)
     w = np.array([[0.5, 0.1], [-0.2, 0.3], [0.0, -0.8]])
     twin.standard_normal((3, sensors.kinds[0].k))
