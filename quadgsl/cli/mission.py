@@ -68,9 +68,22 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="give a scenario without a [terrain] table rough ground (bumps everywhere)",
     )
+    _add_sensing(p)
     add_leg_collisions_option(p)
     A.add_config_options(p, SET_HELP)
     p.set_defaults(func=cmd_run)
+
+
+def _add_sensing(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--sensing",
+        choices=("robot", "ideal"),
+        default=None,
+        help="the baselines' sensor constants: robot (default: detection threshold from the "
+        "robot's gas sensor, infotaxis's plume model from the scenario, as in the grid "
+        "environment) | ideal (the fixed 0.2 ppm threshold); the same as --set "
+        "mission.sensing=MODE",
+    )
 
 
 def _add_demo(sub: argparse._SubParsersAction) -> None:
@@ -92,6 +105,7 @@ def _add_demo(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--policy", default=DEMO_POLICY, help=f"{POLICY_HELP} (default {DEMO_POLICY})")
     p.add_argument("--seed", type=A.seed, default=0, help="seed (default 0)")
     p.add_argument("--no-video", action="store_true", help="skip the video (faster)")
+    _add_sensing(p)
     p.set_defaults(func=cmd_demo)
 
 
@@ -114,6 +128,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     A.check_output(args.video, "--video", "file", suffix=".mp4")
     A.check_scenario_file(args.scenario, "--scenario")
     mission, controller = _mission_settings(args)
+    if args.sensing is not None:
+        mission = {**mission, "sensing": args.sensing}
     _, metrics, files = run_and_save(
         args.scenario,
         args.policy,
@@ -154,6 +170,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         video,
         progress=not args.no_progress,
         prefix="demo_",
+        mission=None if args.sensing is None else {"sensing": args.sensing},
     )
     _print_summary(metrics, files)
     if args.json:

@@ -18,8 +18,9 @@ becomes the free heading closest to it in angle.
   1 m, legs growing 0.4 m every 2 legs) until the plume is found again.
 - ``infotaxis`` (Vergassola et al. 2007): a posterior over the source cell from hit / no-hit
   detections with the 2-D hit rate ``μ = R · exp(s·V / 2D) · K0(d/λ) / ln(λ/a)`` (``s`` the
-  downwind offset of the sensor from the candidate, advection by the mean measured wind ``V``,
-  ``λ = √(Dτ / (1 + V²τ/4D))``), moving to the neighbour with the largest expected entropy
+  downwind offset of the sensor from the candidate, advection along the mean measured wind at
+  speed ``V`` (the measured one, or ``BaselineParams.wind_speed``), ``λ = √(Dτ / (1 +
+  V²τ/4D))``), moving to the neighbour with the largest expected entropy
   decrease; cells next to visited cells are excluded (reaching them would have ended the search).
 """
 
@@ -72,6 +73,9 @@ class BaselineParams:
     emission: float = 1.0
     #: infotaxis: one detection window per decision (s), the travel time of one cell.
     sample_s: float = 2.5
+    #: infotaxis: the wind speed (m/s) of the plume model; None: the speed of the mean measured
+    #: wind (the model's wind direction is always the measured one).
+    wind_speed: float | None = None
 
 
 class GridBaseline:
@@ -262,8 +266,9 @@ class Infotaxis(GridBaseline):
         w = self.wind_sum / max(1, self.n_wind)
         if self._table_wind is not None and np.allclose(w, self._table_wind, atol=0.02):
             return self._table
-        speed = float(np.hypot(*w))
-        e = w / speed if speed > 1e-6 else np.zeros(2)
+        measured = float(np.hypot(*w))
+        e = w / measured if measured > 1e-6 else np.zeros(2)
+        speed = measured if p.wind_speed is None else p.wind_speed
         lam = math.sqrt(
             p.diffusivity * p.lifetime / (1 + speed**2 * p.lifetime / (4 * p.diffusivity))
         )

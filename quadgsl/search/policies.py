@@ -218,12 +218,14 @@ class BaselineBatchPolicy:
 
     def params_for(self, env: GridEnv, b: int) -> BaselineParams:
         """The constants of env ``b``'s agent: ``params``; with robot sensing, the detection
-        threshold and detection window of that env's sensor (:func:`sensing.sensed_params`)."""
+        threshold and detection window of that env's sensor and infotaxis's plume model of its
+        map (:func:`sensing.sensed_params`)."""
         kind = env_sensor_kind(env, b)
         if kind is None:
             return self.params
         move_s = (float(env.move_dt[0]), float(env.move_dt[1]))
-        return sensed_params(self.params, kind, move_s, env.cfg.reading_s)
+        maps = env.stack.maps[int(env.map_id[b])]
+        return sensed_params(self.params, kind, move_s, env.cfg.reading_s, maps)
 
     def reset(self, env: GridEnv, idx: np.ndarray) -> None:
         for b in np.asarray(idx).tolist():

@@ -47,7 +47,10 @@ from quadgsl import QuadgslError
 from quadgsl.plume import sensor_batch as sb
 from quadgsl.plume.sensors import Anemometer, Co2Sensor, MoxSensor, PidSensor, gas_sensor_for
 from quadgsl.robot.params import DEFAULT_PARAMS, RobotParams
+from quadgsl.scenario import FilamentParams
 from quadgsl.search.baselines import BaselineParams
+from quadgsl.search.infotaxis_model import PlumeConstants, plume_constants
+from quadgsl.search.maps import GridMaps
 
 #: the sensing modes of ``EnvConfig.sensing``.
 SENSING_MODES = ("ideal", "robot")
@@ -333,16 +336,35 @@ def resolve_sensing(asked: str | None, policies: Mapping[str, Any]) -> str:
 
 
 def sensed_params(
-    params: BaselineParams, kind: str, move_s: tuple[float, float], window_s: float
+    params: BaselineParams,
+    kind: str,
+    move_s: tuple[float, float],
+    window_s: float,
+    maps: GridMaps | None = None,
+    filaments: FilamentParams | None = None,
 ) -> BaselineParams:
     """Baseline constants for robot sensing with a gas sensor kind: the plume detection
     threshold from the sensor model (:func:`detection_threshold`, replacing the fixed
-    ``params.threshold``) and infotaxis's detection window = the orthogonal move time."""
-    return replace(
-        params,
-        threshold=detection_threshold(kind, move_s, window_s),
-        sample_s=float(move_s[0]),
-    )
+    ``params.threshold``), infotaxis's detection window = the orthogonal move time and, given
+    the ``maps`` searched, infotaxis's plume model from the scenario and that threshold
+    (:func:`quadgsl.search.infotaxis_model.plume_constants`; ``filaments``: the scenario's,
+    default looked up by the map's name)."""
+    threshold = detection_threshold(kind, move_s, window_s)
+    out = replace(params, threshold=threshold, sample_s=float(move_s[0]))
+    if maps is None:
+        return out
+    key = (id(maps), threshold, filaments)
+    hit = _PLUME_CACHE.get(key)
+    if hit is None or hit[0] is not maps:
+        if len(_PLUME_CACHE) >= 64:
+            _PLUME_CACHE.clear()
+        hit = (maps, plume_constants(maps, threshold, filaments))
+        _PLUME_CACHE[key] = hit
+    return hit[1].apply(out)
+
+
+#: plume constants per searched map (the maps are kept so that their ``id`` stays theirs).
+_PLUME_CACHE: dict[tuple[Any, ...], tuple[GridMaps, PlumeConstants]] = {}
 
 
 def env_sensor_kind(env: Any, b: int) -> str | None:

@@ -55,6 +55,11 @@ class MissionConfig:
     cell_timeout_s: float = 20.0
     #: Standing time (s) before launch: let the robot settle on the uneven ground.
     settle_s: float = 1.0
+    #: What the baselines assume of the gas sensor: ``"robot"`` — the detection threshold
+    #: derived from the robot's sensor and infotaxis's plume model from the scenario, as in the
+    #: grid environment (:func:`quadgsl.search.sensing.sensed_params`); ``"ideal"`` — the fixed
+    #: constants of ``BaselineParams`` (0.2 ppm). The robot always reads its real sensors.
+    sensing: str = "robot"
     #: Observation window (cells) the mission expects of a DQN policy; None = the policy's own.
     window: int | None = None
     #: Impose rough ground (the scenario format's default ``[terrain]`` bumps over the whole map) on

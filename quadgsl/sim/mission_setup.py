@@ -28,6 +28,7 @@ from quadgsl.scenario import Scenario, TerrainParams, load_scenario
 from quadgsl.search.astar import astar, goal_cells
 from quadgsl.search.maps import GridMaps, free_headings, load_maps
 from quadgsl.search.policies import make_policy
+from quadgsl.search.sensing import check_sensing, gas_sensor_kind, sensed_params
 from quadgsl.search.synthetic import SyntheticField, SyntheticScenario
 from quadgsl.sim.mission_cells import cell_centre, cell_of
 from quadgsl.sim.mission_config import MissionConfig
@@ -253,6 +254,7 @@ def prepare_mission(
             raise QuadgslError("prepare_mission: a scenario object needs its field")
         scen, fld = scenario, field
         maps = grid_maps(fld, cfg.cell, params.footprint_radius, cfg.nav_grid)
+    sense_as_robot(pol, scen, maps, cfg)
     occ = maps.occupancy
     label, xy = parse_start(start, scen)
     start_cell = check_start_cell(xy, occ, cfg.cell, label, scen.name)
@@ -277,6 +279,31 @@ def prepare_mission(
         shortest_m=float(shortest),
         cfg=cfg,
         robot_params=params,
+    )
+
+
+def sense_as_robot(
+    policy: HeadingPolicy, scenario: MissionScenario, maps: GridMaps, cfg: MissionConfig
+) -> None:
+    """With ``cfg.sensing == "robot"``, give a baseline policy the constants the grid
+    environment gives it under robot sensing (:func:`quadgsl.search.sensing.sensed_params`):
+    the detection threshold of the scenario's gas sensor for the grid's move and reading times
+    (``cell / speed`` and ``reading_radius / speed``) and infotaxis's plume model from the
+    scenario's filaments and the map's wind. A window policy, or ``"ideal"``, is left as is."""
+    check_sensing(cfg.sensing, "mission.sensing")
+    params = getattr(policy, "baseline_params", None)
+    if cfg.sensing != "robot" or params is None:
+        return
+    source = getattr(scenario, "source", None)
+    kind = gas_sensor_kind(str(getattr(source, "gas", "ethanol")))
+    move = cfg.cell / cfg.speed
+    policy.baseline_params = sensed_params(  # type: ignore[attr-defined]
+        params,
+        kind,
+        (move, move * math.sqrt(2)),
+        cfg.reading_radius / cfg.speed,
+        maps,
+        getattr(scenario, "filaments", None),
     )
 
 
