@@ -68,10 +68,23 @@ def _add_run(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="give a scenario without a [terrain] table rough ground (bumps everywhere)",
     )
+    _add_sensing(p)
     add_leg_collisions_option(p)
     add_state_option(p, default=None)
     A.add_config_options(p, SET_HELP)
     p.set_defaults(func=cmd_run)
+
+
+def _add_sensing(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--sensing",
+        choices=("robot", "ideal"),
+        default=None,
+        help="the baselines' sensor constants: robot (default: detection threshold from the "
+        "robot's gas sensor, infotaxis's plume model from the scenario, as in the grid "
+        "environment) | ideal (the fixed 0.2 ppm threshold); the same as --set "
+        "mission.sensing=MODE",
+    )
 
 
 def _add_demo(sub: argparse._SubParsersAction) -> None:
@@ -94,14 +107,16 @@ def _add_demo(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=A.seed, default=0, help="seed (default 0)")
     p.add_argument("--no-video", action="store_true", help="skip the video (faster)")
     add_state_option(p, default=None)
+    _add_sensing(p)
     p.set_defaults(func=cmd_demo)
 
 
 def _mission_settings(args: argparse.Namespace) -> tuple[dict[str, Any], Any]:
     """``(mission overrides, ControllerConfig or None)`` from ``--config`` and ``--set``."""
     controller, mission = A.split_mission(A.settings(args))
-    if getattr(args, "state", None) is not None:  # --state wins over mission.state
-        mission["state"] = args.state
+    for name in ("state", "sensing"):  # --state / --sensing win over mission.state / .sensing
+        if getattr(args, name, None) is not None:
+            mission[name] = getattr(args, name)
     if not controller:
         return mission, None
     # the controller configuration pulls in numpy: only when a handler runs
