@@ -148,6 +148,11 @@ def load_policy_checkpoint(
             f"checkpoint {path}: network window {net_cfg.window} "
             f"≠ observation window {obs_cfg.window}"
         )
+    if net_cfg.in_channels != obs_cfg.n_channels:
+        raise QuadgslError(
+            f"checkpoint {path}: network input channels {net_cfg.in_channels} "
+            f"≠ observation channels {obs_cfg.n_channels}"
+        )
     _check_finite(path, ck["model"], "model")
     try:
         net = DuelingQNet(net_cfg)

@@ -94,14 +94,23 @@ class ObservationBuilder:
         return free_headings(self.occupancy, self.cell_of(position), self.moves)
 
     def build(self, position: Position) -> np.ndarray:
-        """The ``(5, N, N)`` float32 window centred on the cell of ``position``, its values rounded
-        to ``obs_cfg.dtype`` as the grid environment stores them."""
-        obs = self._build(position)
-        return obs if self.cfg.np_dtype == np.float32 else self.cfg.quantize(obs)
-
-    def _build(self, position: Position) -> np.ndarray:
+        """The ``(C, N, N)`` float32 observation centred on the cell of ``position`` (``C =
+        obs_cfg.n_channels``: the fine window, and the coarse one with ``obs_cfg.coarse``), its
+        values rounded to ``obs_cfg.dtype`` as the grid environment stores them."""
         cfg = self.cfg
-        N, r = cfg.window, cfg.radius
+        fine = cfg.quantize(self._raster(position, cfg.window, cfg.radius))
+        if cfg.plain:
+            return fine
+        crop = None
+        if cfg.coarse:
+            side = cfg.window * cfg.coarse
+            crop = cfg.quantize(self._raster(position, side, cfg.coarse_radius))[None]
+        return cfg.assemble(fine[None], crop)[0].astype(np.float32)
+
+    def _raster(self, position: Position, N: int, r: int) -> np.ndarray:
+        """The ``(5, N, N)`` float32 channel values of the ``N × N`` cells whose low corner is
+        ``r`` cells below and left of the robot's cell."""
+        cfg = self.cfg
         cy, cx = self.cell_of(position)
         ny, nx = self.occupancy.shape
         obs = np.zeros((N_CHANNELS, N, N), dtype=np.float32)

@@ -181,7 +181,9 @@ def _setup(
     q = DuelingQNet(net_cfg)
     target = copy.deepcopy(q)
     opt = torch.optim.Adam(q.parameters(), lr=cfg.learning_rate)
-    buf = ReplayBuffer(max(2, cfg.buffer_size // cfg.num_envs), cfg.num_envs, obs_cfg.window)
+    buf = ReplayBuffer(
+        max(2, cfg.buffer_size // cfg.num_envs), cfg.num_envs, obs_cfg.window, obs_cfg.n_channels
+    )
     return _Run(q, target, opt, buf, env, rng, env.reset())
 
 
@@ -369,9 +371,12 @@ def train(
     job = _Job(Path(out), cfg, env_cfg, obs_cfg, [m.name for m in train_maps], list(eval_maps))
     check_run_folder(job.out, resume, force)
     check_settings(cfg, obs_cfg.window)
-    net_cfg = net_cfg or NetConfig(window=obs_cfg.window)
-    if net_cfg.window != obs_cfg.window:
-        raise QuadgslError(f"network window {net_cfg.window} ≠ observation window {obs_cfg.window}")
+    net_cfg = net_cfg or NetConfig(window=obs_cfg.window, in_channels=obs_cfg.n_channels)
+    if (net_cfg.window, net_cfg.in_channels) != (obs_cfg.window, obs_cfg.n_channels):
+        raise QuadgslError(
+            f"network window {net_cfg.window} / {net_cfg.in_channels} channels ≠ observation "
+            f"window {obs_cfg.window} / {obs_cfg.n_channels} channels"
+        )
     config = run_config(cfg, env_cfg, obs_cfg, net_cfg, job.train_names, job.eval_maps)
     stored = resume and check_resume_config(job.out, config)
     job.out.mkdir(parents=True, exist_ok=True)

@@ -139,7 +139,7 @@ class MapStack:
         self.cell = cells.pop()
         s = max(max(m.shape) for m in maps)
         self.S = s = max(s, size or 0)
-        r = obs.radius
+        r = obs.pad
         M = len(maps)
         T = max(len(m.times) for m in maps)
         self.occ = np.ones((M, s, s), dtype=bool)
@@ -210,8 +210,11 @@ class GridEnv:
         self.rng = rng
         self.transforms = transforms
         self.autoreset = autoreset
-        s, r, B = self.stack.S, obs_config.radius, self.B
+        s, r, B = self.stack.S, obs_config.pad, self.B
+        #: planes padding (cells of "outside" around the map): both crops fit.
         self.r = r
+        if self.stack.obstacle_tpl.shape[-1] != s + 2 * r:
+            raise QuadgslError("the map stack was built for another observation window")
         cell = self.stack.cell
         self.move_dt = np.array(
             [cell / config.speed * (math.sqrt(2) if dx and dy else 1.0) for dx, dy in HEADING_STEPS]
@@ -232,8 +235,14 @@ class GridEnv:
         self.last_conc = np.zeros(B, dtype=np.float32)
         self.last_wind = np.zeros((B, 2), dtype=np.float32)
         self._ar = np.arange(B)
-        n = obs_config.window
+        n, nk = obs_config.window, obs_config.window * obs_config.coarse
         self._window_view = sliding_window_view(self.planes, (n, n), axis=(2, 3))
+        self._coarse_view = (
+            sliding_window_view(self.planes, (nk, nk), axis=(2, 3)) if nk else None
+        )
+        #: offsets of the fine and coarse crops' low corners from the robot's padded cell.
+        self._off = r - obs_config.radius
+        self._coff = r - obs_config.coarse_radius
         self._rot = DIHEDRAL.astype(np.float32)
         #: the robot's sensors (robot sensing; their noise generator is spawned from ``rng``).
         self.sensors: GridSensors | None = None
@@ -385,14 +394,17 @@ class GridEnv:
         return self.observe()
 
     def observe(self, idx: ArrayLike | None = None) -> np.ndarray:
-        """Observation windows ``(B, 5, N, N)`` of ``obs_config.dtype`` (``(len(idx), ...)`` for a
-        subset)."""
-        if idx is None:
-            out: np.ndarray = self._window_view[self._ar, :, self.pos[:, 0], self.pos[:, 1]]
+        """Observation windows ``(B, C, N, N)`` of ``obs_config.dtype`` (``C =
+        obs_config.n_channels``, 5 by default; ``(len(idx), ...)`` for a subset)."""
+        sel = self._ar if idx is None else np.asarray(idx, dtype=np.int64)
+        iy, ix = self.pos[sel, 0], self.pos[sel, 1]
+        out: np.ndarray = self._window_view[sel, :, iy + self._off, ix + self._off]
+        if self.obs_cfg.plain:
             return out
-        sel = np.asarray(idx, dtype=np.int64)
-        out = self._window_view[sel, :, self.pos[sel, 0], self.pos[sel, 1]]
-        return out
+        crop = None
+        if self._coarse_view is not None:
+            crop = self._coarse_view[sel, :, iy + self._coff, ix + self._coff]
+        return self.obs_cfg.assemble(out, crop)
 
     def valid_actions(self) -> np.ndarray:
         """``(B, 8)`` bool: the headings that do not collide."""

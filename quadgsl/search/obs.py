@@ -9,7 +9,20 @@ Channels (cell values; outside the map or never measured → 0 except the obstac
 3. wind x (east) and 4. wind y (north) of the newest measurement there, divided by ``wind_scale``.
 
 The robot is in the centre cell ``(N // 2, N // 2)``; row index grows northwards (``iy``) and
-column eastwards (``ix``), as in the map. Same builder logic in the batched environment
+column eastwards (``ix``), as in the map.
+
+Two options change the stack (both stored in the config, so checkpoints carry them):
+
+- ``coarse = k > 0`` adds a second ``(5, N, N)`` window of ``k × k`` cells per pixel around the
+  robot (``N·k`` cells wide: the whole of a 20–30 m map at ``k = 2``–3), pooled from the same
+  channel planes: visits the maximum, obstacles the fraction blocked (outside = blocked),
+  concentration the maximum, wind the mean over the measured cells (visits > 0) of the pixel.
+  Pixel ``(i, j)`` covers the cells ``pos − (N·k) // 2 + (i·k … i·k + k − 1)`` (rows alike);
+  the coarse channels follow the fine ones.
+- ``blind = True`` drops the concentration and wind channels (of both windows): the network
+  sees visits and obstacles only.
+
+``ObsConfig.n_channels`` is the resulting channel count (5 by default). Same builder logic in the batched environment
 (``env.GridEnv``) and the deployment builder (``deploy.ObservationBuilder``).
 
 Values are stored in ``ObsConfig.dtype`` (float16 by default: half the bytes to copy per window,
@@ -51,12 +64,69 @@ class ObsConfig(DictRoundTrip):
     wind_scale: float = 1.0
     #: storage dtype of the window values: float16 halves the memory traffic of the batched windows.
     dtype: str = "float16"
+    #: cells per pixel of a second, coarse window of the same side (0: none; 1–5): 3 covers
+    #: 46.5 m, the whole of a 30 m map from any cell of it.
+    coarse: int = 0
+    #: drop the concentration and wind channels (a policy that neither smells nor feels wind).
+    blind: bool = False
 
     def __post_init__(self) -> None:
         if self.window < 3 or self.window % 2 == 0:
             raise QuadgslError(f"observation window must be odd and ≥ 3, got {self.window}")
         if self.dtype not in OBS_DTYPES:
             raise QuadgslError(f"observation dtype must be one of {OBS_DTYPES}, got {self.dtype!r}")
+        if not 0 <= self.coarse <= 5:
+            raise QuadgslError(f"observation coarse must be 0 (none) to 5 cells/pixel, got {self.coarse}")
+
+    @property
+    def channels(self) -> tuple[int, ...]:
+        """The channels kept of each window (all five; visits and obstacles when blind)."""
+        return (CH_VISITS, CH_OBSTACLE) if self.blind else tuple(range(N_CHANNELS))
+
+    @property
+    def n_channels(self) -> int:
+        """Channels of the observation: the kept channels of the fine (and coarse) window."""
+        return len(self.channels) * (2 if self.coarse else 1)
+
+    @property
+    def coarse_radius(self) -> int:
+        """``(N·k) // 2``: cells from the robot to the low edge of the coarse crop (0: none)."""
+        return (self.window * self.coarse) // 2
+
+    @property
+    def pad(self) -> int:
+        """Cells of "outside" padding the channel planes need around the map for both crops."""
+        return max(self.radius, self.coarse_radius)
+
+    @property
+    def plain(self) -> bool:
+        """True for the single five-channel window (the observation is the fine crop itself)."""
+        return not self.coarse and not self.blind
+
+    def assemble(self, fine: np.ndarray, crop: np.ndarray | None) -> np.ndarray:
+        """The observation ``(B, n_channels, N, N)`` in the storage dtype from the fine windows
+        ``(B, 5, N, N)`` and, with ``coarse``, the coarse crops ``(B, 5, N·k, N·k)`` (values
+        already rounded to the storage dtype; they are pooled in float32 and rounded again)."""
+        keep = list(self.channels)
+        parts = [np.asarray(fine)[:, keep].astype(self.np_dtype, copy=False)]
+        if self.coarse:
+            if crop is None:
+                raise QuadgslError("a coarse observation needs the coarse crop")
+            parts.append(self.pool(crop)[:, keep].astype(self.np_dtype))
+        return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)
+
+    def pool(self, crop: np.ndarray) -> np.ndarray:
+        """Coarse window values ``(B, 5, N, N)`` float32 of crops ``(B, 5, N·k, N·k)``."""
+        B, n, k = crop.shape[0], self.window, self.coarse
+        x = np.asarray(crop, dtype=np.float32).reshape(B, N_CHANNELS, n, k, n, k)
+        out = np.empty((B, N_CHANNELS, n, n), dtype=np.float32)
+        out[:, CH_VISITS] = x[:, CH_VISITS].max(axis=(2, 4))
+        out[:, CH_OBSTACLE] = x[:, CH_OBSTACLE].mean(axis=(2, 4))
+        out[:, CH_CONC] = x[:, CH_CONC].max(axis=(2, 4))
+        seen = (x[:, CH_VISITS] > 0).sum(axis=(2, 4)).astype(np.float32)
+        wind = x[:, CH_WIND_X : CH_WIND_Y + 1].sum(axis=(3, 5))
+        out[:, CH_WIND_X : CH_WIND_Y + 1] = wind / np.maximum(seen, 1.0)[:, None]
+        return out
 
     @property
     def radius(self) -> int:

@@ -20,14 +20,14 @@ Batch = tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tens
 
 
 class ReplayBuffer:
-    """Per-environment rings of ``capacity`` slots: ``obs (C, B, 5, N, N)`` float16, ``action``,
+    """Per-environment rings of ``capacity`` slots: ``obs (C, B, channels, N, N)`` float16, ``action``,
     ``reward``, ``done`` ``(C, B)``, ``valid`` ``(C, B, 8)`` (free headings at that observation)."""
 
-    def __init__(self, capacity: int, num_envs: int, window: int):
+    def __init__(self, capacity: int, num_envs: int, window: int, channels: int = N_CHANNELS):
         self.C, self.B = int(capacity), int(num_envs)
         if self.C < 2:
             raise QuadgslError(f"replay buffer too small: {capacity} slots per environment")
-        self.obs = torch.zeros((self.C, self.B, N_CHANNELS, window, window), dtype=torch.float16)
+        self.obs = torch.zeros((self.C, self.B, channels, window, window), dtype=torch.float16)
         self.action = torch.zeros((self.C, self.B), dtype=torch.int64)
         self.reward = torch.zeros((self.C, self.B), dtype=torch.float32)
         self.done = torch.zeros((self.C, self.B), dtype=torch.bool)
