@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from quadgsl import QuadgslError
 from quadgsl.cli import args as A
 from quadgsl.io import print_json
 
@@ -52,7 +53,14 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
         "train.csv, eval.csv, curve.png and TensorBoard event files (when the tensorboard "
         "package is installed) under --out.",
     )
-    A.add_list(p, "--scenarios", "NAME_OR_PATH", f"training scenarios: {SCENARIO_HELP}")
+    A.add_list(
+        p,
+        "--scenarios",
+        "NAME_OR_PATH",
+        f"training scenarios: {SCENARIO_HELP} (with --families: added to the pool)",
+        default=[],
+    )
+    _add_pool_flags(p)
     p.add_argument(
         "--eval-scenarios",
         nargs="*",
@@ -99,6 +107,65 @@ def _add_train(sub: argparse._SubParsersAction) -> None:
     )
     add_sensing(p, "robot")
     p.set_defaults(func=cmd_train)
+
+
+def _family_list(text: str) -> list[str]:
+    """``--families a,b``: the comma-separated names (checked when the pool is drawn)."""
+    names = [t.strip() for t in text.split(",") if t.strip()]
+    if not names:
+        raise argparse.ArgumentTypeError("expected family names separated by commas")
+    return names
+
+
+def _add_pool_flags(p: argparse.ArgumentParser) -> None:
+    """The on-demand training pool, the observation options and the per-episode gain."""
+    p.add_argument(
+        "--families",
+        type=_family_list,
+        default=None,
+        metavar="F1,F2",
+        help="draw a training pool from these scenario families (classic, wide, large, "
+        "gaden-like); scenarios are written to OUT/pool/, fields built once into the cache",
+    )
+    p.add_argument(
+        "--pool", type=A.positive_int, default=48, help="scenarios in the pool (default 48)"
+    )
+    p.add_argument(
+        "--pool-seed",
+        type=A.seed,
+        default=2000,
+        help="seed of the first family (family j: +j), never a test or validation seed",
+    )
+    p.add_argument(
+        "--pool-duration",
+        type=A.positive_float,
+        default=None,
+        metavar="S",
+        help="simulated time of the pool's scenarios (s; default the family's): cheaper builds",
+    )
+    p.add_argument(
+        "--workers", type=A.positive_int, default=2, help="field-build processes (default 2)"
+    )
+    p.add_argument(
+        "--coarse",
+        type=A.non_negative_int,
+        default=0,
+        metavar="K",
+        help="add a coarse window of K cells per pixel (0: none; 3 covers a 30 m map)",
+    )
+    p.add_argument(
+        "--blind",
+        action="store_true",
+        help="train without the concentration and wind channels (the dqn-blind reference)",
+    )
+    p.add_argument(
+        "--conc-gain",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("LO", "HI"),
+        help="per-episode concentration factor range, log-uniform (default 1 1: off)",
+    )
 
 
 def _add_eval(sub: argparse._SubParsersAction) -> None:
@@ -164,6 +231,22 @@ def _load_all(specs: list[str], dilate: float, sensing: str) -> list[Any]:
     return [load_maps(s, dilate_radius=dilate, z=z) for s in specs]
 
 
+def _pool_maps(args: argparse.Namespace) -> list[Any]:
+    """The grid maps of the ``--families`` pool (none without it); fields built first."""
+    if not args.families:
+        return []
+    # the pool pulls in the scenario generators and the plume builder: imported when asked
+    from quadgsl.experiments.train_pool import PoolSpec, build_pool, write_pool
+    from quadgsl.search.sensing import sensing_height
+
+    spec = PoolSpec(tuple(args.families), args.pool, args.pool_seed, args.pool_duration)
+    paths = write_pool(spec, Path(args.out) / "pool")
+    maps, _ = build_pool(
+        paths, args.dilate, sensing_height(args.sensing), args.workers, not args.no_progress
+    )
+    return maps
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     # torch: imported when the command runs
     from quadgsl.search.dqn import DQNConfig, train
@@ -186,17 +269,23 @@ def cmd_train(args: argparse.Namespace) -> int:
     cfg = dataclasses.replace(cfg, **{k: v for k, v in over.items() if v is not None})
     if args.no_double_q:
         cfg = dataclasses.replace(cfg, double_q=False)
-    check_settings(cfg, ObsConfig().window)
+    if args.conc_gain is not None:
+        cfg = dataclasses.replace(cfg, conc_gain=tuple(args.conc_gain))
+    obs_cfg = ObsConfig(coarse=args.coarse, blind=args.blind)
+    check_settings(cfg, obs_cfg.window, obs_cfg.n_channels)
+    if not args.scenarios and not args.families:
+        raise QuadgslError("train: give --scenarios, --families, or both")
     for spec in [*args.scenarios, *args.eval_scenarios]:
         A.check_scenario_file(spec, "--scenarios")
-    train_maps = _load_all(args.scenarios, args.dilate, args.sensing)
     eval_maps = _load_all(args.eval_scenarios, args.dilate, args.sensing)
+    train_maps = _pool_maps(args) + _load_all(args.scenarios, args.dilate, args.sensing)
     res = train(
         train_maps,
         eval_maps,
         args.out,
         cfg,
         env_cfg=EnvConfig(sensing=args.sensing),
+        obs_cfg=obs_cfg,
         resume=args.resume,
         progress=not args.no_progress,
         stop_after=args.stop_after,

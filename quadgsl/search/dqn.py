@@ -178,6 +178,8 @@ def _setup(
     torch.manual_seed(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
     env = GridEnv(train_maps, cfg.num_envs, np.random.default_rng(cfg.seed + 1), env_cfg, obs_cfg)
+    if cfg.randomizes_gain:
+        env.gain_range = cfg.conc_gain
     q = DuelingQNet(net_cfg)
     target = copy.deepcopy(q)
     opt = torch.optim.Adam(q.parameters(), lr=cfg.learning_rate)
@@ -370,7 +372,7 @@ def train(
     :mod:`quadgsl.search.run_folder`."""
     job = _Job(Path(out), cfg, env_cfg, obs_cfg, [m.name for m in train_maps], list(eval_maps))
     check_run_folder(job.out, resume, force)
-    check_settings(cfg, obs_cfg.window)
+    check_settings(cfg, obs_cfg.window, obs_cfg.n_channels)
     net_cfg = net_cfg or NetConfig(window=obs_cfg.window, in_channels=obs_cfg.n_channels)
     if (net_cfg.window, net_cfg.in_channels) != (obs_cfg.window, obs_cfg.n_channels):
         raise QuadgslError(

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from quadgsl import QuadgslError
 from quadgsl.io import DictRoundTrip
 
 
@@ -53,3 +54,20 @@ class DQNConfig(DictRoundTrip):
     #: machine and slows the run down.
     threads: int = 1
     seed: int = 0
+    #: per-episode concentration factor range ``(lo, hi)``, drawn log-uniformly at every
+    #: training reset (a release-rate scale of the field; ``(1, 1)``: off). Evaluation never
+    #: scales. ``(0.3, 3)`` spans a decade around the generated release rates.
+    conc_gain: tuple[float, float] = (1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        gain = tuple(float(v) for v in self.conc_gain)
+        if len(gain) != 2 or not 0.01 <= gain[0] <= gain[1] <= 100.0:
+            raise QuadgslError(
+                f"--conc-gain must be LO HI with 0.01 ≤ LO ≤ HI ≤ 100, got {self.conc_gain}"
+            )
+        object.__setattr__(self, "conc_gain", gain)
+
+    @property
+    def randomizes_gain(self) -> bool:
+        """Whether training draws a concentration factor per episode."""
+        return self.conc_gain != (1.0, 1.0)

@@ -234,6 +234,10 @@ class GridEnv:
         self.ret = np.zeros(B)
         self.last_conc = np.zeros(B, dtype=np.float32)
         self.last_wind = np.zeros((B, 2), dtype=np.float32)
+        #: per-env factor on the field's concentration (a release-rate scale); 1 unless
+        #: ``gain_range = (lo, hi)`` draws one log-uniformly per episode (training only).
+        self.conc_gain = np.ones(B, dtype=np.float32)
+        self.gain_range: tuple[float, float] | None = None
         self._ar = np.arange(B)
         n, nk = obs_config.window, obs_config.window * obs_config.coarse
         self._window_view = sliding_window_view(self.planes, (n, n), axis=(2, 3))
@@ -290,11 +294,15 @@ class GridEnv:
         if self.sensors is not None:
             out["sensor_level"] = self.sensors.level.copy()
             out["sensor_rng"] = _json_bytes(self.sensors.rng.bit_generator.state)
+        if self.gain_range is not None:
+            out["conc_gain"] = self.conc_gain.copy()
         return out
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
         for k in self.STATE_KEYS:
             getattr(self, k)[...] = np.asarray(state[k])
+        if "conc_gain" in state:
+            self.conc_gain[...] = np.asarray(state["conc_gain"])
         if self.sensors is not None and "sensor_level" in state:
             self.sensors.level[...] = np.asarray(state["sensor_level"])
             raw = np.asarray(state["sensor_rng"], dtype=np.uint8).tobytes()
@@ -321,6 +329,8 @@ class GridEnv:
             tf, cell
         ]  # flat (M, T, S, S) index
         c = st.conc.reshape(-1)[src]
+        if self.gain_range is not None:
+            c = c * self.conc_gain[idx]
         w = st.wind.reshape(-1, 2)[src]  # (n, 2) original frame
         w = np.einsum("nij,nj->ni", self._rot[tf], w)
         if self.sensors is not None:
@@ -369,6 +379,9 @@ class GridEnv:
         self.count[idx] = 0
         self.planes[idx] = 0.0
         self.planes[idx, CH_OBSTACLE] = self.stack.obstacle_tpl[map_id, tf]
+        if self.gain_range is not None:
+            lo, hi = np.log(self.gain_range)
+            self.conc_gain[idx] = np.exp(self.rng.uniform(lo, hi, size=idx.size))
         self._measure(idx)
 
     def sample_episodes(

@@ -35,7 +35,7 @@ from quadgsl.search.baselines import BaselineParams, GridBaseline, make_baseline
 from quadgsl.search.coverage import Coverage
 from quadgsl.search.deploy import ObservationBuilder, Position
 from quadgsl.search.env import EnvConfig, GridEnv
-from quadgsl.search.obs import CH_CONC, CH_WIND_X, CH_WIND_Y, ObsConfig
+from quadgsl.search.obs import CH_CONC, CH_WIND_X, CH_WIND_Y, N_CHANNELS, ObsConfig
 from quadgsl.search.policy_models import DQNScorer, OnnxPolicy, SB3Policy, ScoringPolicy
 from quadgsl.search.policy_specs import (
     GRID_POLICIES,
@@ -101,10 +101,28 @@ BLIND_CHANNELS = (CH_CONC, CH_WIND_X, CH_WIND_Y)
 
 
 def blind(obs: np.ndarray) -> np.ndarray:
-    """A copy of observation windows ``(..., 5, N, N)`` with the :data:`BLIND_CHANNELS` zeroed."""
+    """A copy of observation windows ``(..., 5·w, N, N)`` (``w`` windows of five channels) with
+    the :data:`BLIND_CHANNELS` of every window zeroed."""
     out = np.array(obs, copy=True)
-    out[..., BLIND_CHANNELS, :, :] = 0
+    chans = [c for c in range(out.shape[-3]) if c % N_CHANNELS in BLIND_CHANNELS]
+    out[..., chans, :, :] = 0
     return out
+
+
+#: the DQN spec kinds.
+DQN_KINDS = ("dqn", "dqn-blind", "dqn-zeroed")
+
+
+def zeroed_inputs(spec: str, obs_cfg: ObsConfig) -> bool:
+    """Whether the DQN spec ``spec`` runs its checkpoint on zeroed concentration and wind:
+    ``dqn-zeroed``, and ``dqn-blind`` given a sighted checkpoint (a checkpoint trained blind is
+    run as it is). ``dqn-zeroed`` of a blind checkpoint is a QuadgslError."""
+    kind = parse_spec(spec)[0]
+    if kind == "dqn-zeroed" and obs_cfg.blind:
+        raise QuadgslError(
+            f"policy {spec!r}: the checkpoint was trained blind; use dqn-blind or dqn"
+        )
+    return kind == "dqn-zeroed" or (kind == "dqn-blind" and not obs_cfg.blind)
 
 
 class BlindScorer(ScoringPolicy):
@@ -136,8 +154,10 @@ def resolve_window_policy(spec: str) -> ScoringPolicy | PolicyFactory:
     name, arg = parse_spec(spec)
     if name == "dqn":
         return _load_dqn(spec, arg)
-    if name == "dqn-blind":
+    if name in ("dqn-blind", "dqn-zeroed"):
         scorer = _load_dqn(spec, arg)
+        if not zeroed_inputs(spec, scorer.obs_cfg):
+            return scorer
         return BlindScorer(scorer, scorer.name)
     if arg is None:
         raise QuadgslError(f"policy {spec!r} is not a window policy; expected {POLICY_GRAMMAR}")
@@ -285,10 +305,10 @@ def make_batch_policy(
 ) -> BatchPolicyType:
     """A batched policy of any spec (with the model's configs as ``.obs_cfg``/``.env_cfg``)."""
     name, arg = parse_spec(spec)
-    if name in ("dqn", "dqn-blind"):
+    if name in DQN_KINDS:
         scorer = _load_dqn(spec, arg)
         pol = DQNBatchPolicy(
-            scorer.net, safe=safe, name=scorer.name, blind_inputs=name == "dqn-blind"
+            scorer.net, safe=safe, name=scorer.name, blind_inputs=zeroed_inputs(spec, scorer.obs_cfg)
         )
         pol.obs_cfg, pol.env_cfg = scorer.obs_cfg, scorer.env_cfg
         pol.checkpoint = scorer.checkpoint

@@ -6,8 +6,11 @@ Specs (``run``, ``eval``, ``campaign`` and the body environment accept the same 
   shipped checkpoint),
 - ``gradient | surge-cast | surge-spiral | infotaxis | random``: the classical baselines
   (:mod:`quadgsl.search.baselines`),
-- ``dqn-blind[:CKPT]``: the same checkpoint with the concentration and wind channels of every
-  observation zeroed (zeroed inputs, not a network retrained without them),
+- ``dqn-blind[:CKPT]``: a checkpoint trained without the concentration and wind channels
+  (``quadgsl train --blind``, ``ObsConfig.blind``); given a sighted checkpoint (the shipped one
+  until a blind one ships) it falls back to ``dqn-zeroed``,
+- ``dqn-zeroed[:CKPT]``: a sighted checkpoint with the concentration and wind channels of every
+  observation zeroed (zeroed inputs, not a network trained without them),
 - ``coverage``: the reference sweep of the known map that ignores gas and wind
   (:mod:`quadgsl.search.coverage`),
 - ``onnx:PATH``: a model written by ``quadgsl export onnx`` (its observation settings and heading
@@ -46,10 +49,10 @@ from quadgsl.search.baselines import BASELINES, GridBaseline
 from quadgsl.search.coverage import Coverage
 from quadgsl.search.obs import ObsConfig
 
-#: spec kinds that take a ``:ARG`` (required for all but ``dqn`` and ``dqn-blind``).
-ARG_KINDS = ("dqn", "onnx", "sb3", "python", "dqn-blind")
+#: spec kinds that take a ``:ARG`` (required for all but the DQN kinds).
+ARG_KINDS = ("dqn", "onnx", "sb3", "python", "dqn-blind", "dqn-zeroed")
 #: the kinds whose ``:ARG`` (a checkpoint) may be left out.
-OPTIONAL_ARG_KINDS = ("dqn", "dqn-blind")
+OPTIONAL_ARG_KINDS = ("dqn", "dqn-blind", "dqn-zeroed")
 #: the policies fed the cell readings (not a window): the classical baselines and ``coverage``.
 GRID_POLICIES: dict[str, type[GridBaseline]] = {**BASELINES, Coverage.name: Coverage}
 #: every spec kind, in the order the help lists them.
@@ -59,7 +62,7 @@ POLICY_GRAMMAR = "dqn[:CKPT] | onnx:PATH | sb3:PATH | python:MODULE:CALLABLE | "
     sorted(BASELINES, key=lambda name: name == "random")
 )
 #: the reference specs of the benchmark (accepted everywhere a ``--policy`` is).
-REFERENCE_GRAMMAR = "dqn-blind[:CKPT] | coverage"
+REFERENCE_GRAMMAR = "dqn-blind[:CKPT] | dqn-zeroed[:CKPT] | coverage"
 #: every accepted spec, as error messages show it.
 FULL_GRAMMAR = f"{POLICY_GRAMMAR} | {REFERENCE_GRAMMAR}"
 

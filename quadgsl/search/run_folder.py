@@ -45,6 +45,10 @@ FLAGS: dict[str, str] = {
     "train.checkpoint_every": "--checkpoint-every",
     "train.learning_starts": "--learning-starts",
     "train.double_q": "--no-double-q",
+    "train.conc_gain": "--conc-gain",
+    "obs.coarse": "--coarse",
+    "obs.blind": "--blind",
+    "env.sensing": "--sensing",
     "train_maps": "--scenarios",
     "eval_maps": "--eval-scenarios",
 }
@@ -79,9 +83,10 @@ def pause_hook(steps: int, out: Path) -> None:
         time.sleep(1.0)
 
 
-def check_settings(cfg: Any, window: int) -> None:
+def check_settings(cfg: Any, window: int, channels: int = 5) -> None:
     """Range checks of a ``DQNConfig`` ``cfg`` before anything is allocated (``window``: the
-    observation window side). QuadgslError naming the CLI flag and the value."""
+    observation window side, ``channels`` its channel count). QuadgslError naming the CLI flag
+    and the value."""
     checks = (
         ("--steps", cfg.total_steps, 1, None),
         ("--envs", cfg.num_envs, 1, MAX_ENVS),
@@ -101,8 +106,8 @@ def check_settings(cfg: Any, window: int) -> None:
         if value < lo or (hi is not None and value > hi):
             span = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
             raise QuadgslError(f"{flag} must be {span}, got {value}")
-    # float16 windows of 5 channels per transition, plus its action, reward, done and mask
-    per = 5 * window * window * 2 + 8 + 4 + 1 + 8
+    # float16 windows of `channels` channels per transition, plus its action, reward, done, mask
+    per = channels * window * window * 2 + 8 + 4 + 1 + 8
     need = cfg.buffer_size * per
     have = _physical_memory()
     if have and need > have // 2:

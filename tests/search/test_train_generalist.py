@@ -1,0 +1,111 @@
+"""Training for generalization: a coarse-window, blind or gain-randomized run trains, resumes
+exactly and loads back as a policy; ``dqn-blind`` runs a blind checkpoint as it is and a sighted
+one on zeroed inputs (``dqn-zeroed``); the training pool refuses reserved seeds."""
+
+import numpy as np
+import pytest
+import torch
+
+from quadgsl import QuadgslError
+from quadgsl.experiments.train_pool import PoolSpec, reserved_seeds, write_pool
+from quadgsl.scenario import load_scenario
+from quadgsl.search.dqn import DQNConfig, load_policy_checkpoint, train
+from quadgsl.search.env import GridEnv
+from quadgsl.search.evaluate import evaluate_policy
+from quadgsl.search.maps import GridMaps
+from quadgsl.search.network import NetConfig
+from quadgsl.search.obs import ObsConfig
+from quadgsl.search.policies import make_batch_policy
+from quadgsl.search.synthetic import synthetic_field
+
+torch.set_num_threads(1)
+
+TINY = DQNConfig(
+    total_steps=512,
+    num_envs=16,
+    buffer_size=1600,
+    learning_starts=128,
+    batch_size=16,
+    target_every=8,
+    eval_every=0,
+    checkpoint_every=256,
+    seed=5,
+    conc_gain=(0.5, 2.0),
+)
+
+
+@pytest.fixture(scope="module")
+def maps() -> GridMaps:
+    return GridMaps.from_field(synthetic_field("boxes"))
+
+
+def _net(obs: ObsConfig) -> NetConfig:
+    return NetConfig(window=obs.window, channels=(4, 8, 8), hidden=16, in_channels=obs.n_channels)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "obs", [ObsConfig(window=19, coarse=2), ObsConfig(window=19, blind=True)], ids=["coarse", "blind"]
+)
+def test_run_resumes_exactly_and_loads_as_a_policy(maps, tmp_path, obs) -> None:
+    kw = dict(obs_cfg=obs, net_cfg=_net(obs), progress=False)
+    train([maps], [], tmp_path / "full", TINY, **kw)
+    train([maps], [], tmp_path / "part", TINY, stop_after=256, **kw)
+    train([maps], [], tmp_path / "part", TINY, resume=True, **kw)
+    a = torch.load(tmp_path / "full" / "policy.pt", weights_only=True)["model"]
+    b = torch.load(tmp_path / "part" / "policy.pt", weights_only=True)["model"]
+    for k in a:
+        torch.testing.assert_close(a[k], b[k], rtol=1e-5, atol=1e-6)
+    _, cfg, _, _ = load_policy_checkpoint(tmp_path / "full" / "policy.pt")
+    assert cfg == obs
+    pol = make_batch_policy(f"dqn-blind:{tmp_path / 'full' / 'policy.pt'}")
+    assert pol.blind_inputs == (not obs.blind)  # a blind checkpoint runs as it is
+    res = evaluate_policy(pol, [maps], trials=4, seed=0, progress=False)
+    assert 0.0 <= res["success_rate"] <= 1.0
+
+
+@pytest.mark.slow
+def test_dqn_zeroed_refuses_a_blind_checkpoint_and_zeroes_a_sighted_one(maps, tmp_path) -> None:
+    sighted, blind = ObsConfig(window=19), ObsConfig(window=19, blind=True)
+    cfg = DQNConfig(**{**TINY.to_dict(), "total_steps": 128, "learning_starts": 64})
+    for name, obs in (("s", sighted), ("b", blind)):
+        train([maps], [], tmp_path / name, cfg, obs_cfg=obs, net_cfg=_net(obs), progress=False)
+    assert make_batch_policy(f"dqn-zeroed:{tmp_path / 's' / 'policy.pt'}").blind_inputs
+    with pytest.raises(QuadgslError, match="trained blind"):
+        make_batch_policy(f"dqn-zeroed:{tmp_path / 'b' / 'policy.pt'}")
+
+
+def test_gain_is_drawn_per_episode_only_when_asked(maps) -> None:
+    env = GridEnv([maps], 64, np.random.default_rng(0), obs_config=ObsConfig(window=19))
+    env.reset()
+    assert (env.conc_gain == 1).all() and "conc_gain" not in env.get_state()
+    env.gain_range = (0.5, 2.0)
+    env.reset()
+    g = env.conc_gain
+    assert 0.5 <= g.min() < g.max() <= 2.0 and "conc_gain" in env.get_state()
+
+
+def test_bad_gain_range_is_refused() -> None:
+    with pytest.raises(QuadgslError, match="--conc-gain"):
+        DQNConfig(conc_gain=(2.0, 1.0))
+
+
+def test_pool_is_split_over_families_and_never_uses_reserved_seeds(tmp_path) -> None:
+    spec = PoolSpec(("classic", "wide", "gaden-like"), 5, 2000, duration_s=120.0)
+    assert spec.counts() == [2, 2, 1]
+    paths = write_pool(spec, tmp_path)
+    assert [p.stem for p in paths] == [
+        "gen_pool_00",
+        "gen_pool_01",
+        "wide_pool_00",
+        "wide_pool_01",
+        "gaden_pool_00",
+    ]
+    assert all(load_scenario(p).duration_s == 120.0 for p in paths)
+    assert {2, 1301, 1311, 1333} <= set(reserved_seeds())
+    with pytest.raises(QuadgslError, match="1311.*wide validation"):
+        PoolSpec(("classic", "wide"), 4, 1310)
+    with pytest.raises(QuadgslError, match="unknown scenario family"):
+        PoolSpec(("nope",), 4, 2000)
+    with pytest.raises(QuadgslError, match="--pool-duration"):
+        PoolSpec(("wide",), 4, 2000, duration_s=30.0)
