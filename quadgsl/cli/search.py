@@ -17,7 +17,7 @@ from quadgsl.io import print_json
 #: that registering the commands imports nothing heavy).
 POLICY_HELP = (
     "dqn[:CKPT] | onnx:PATH | sb3:PATH | python:MODULE:CALLABLE | gradient | surge-cast | "
-    "surge-spiral | infotaxis | random | dqn-blind[:CKPT] | coverage"
+    "surge-spiral | infotaxis | random | dqn-blind[:CKPT] | dqn-zeroed[:CKPT] | coverage"
 )
 SCENARIO_HELP = "shipped scenario names, field/scenario files, or synthetic:empty|boxes"
 #: the ``--sensing`` modes (``quadgsl.search.sensing.SENSING_MODES``, literal: no import here).

@@ -105,7 +105,8 @@ class ObservationBuilder:
         if cfg.coarse:
             side = cfg.window * cfg.coarse
             crop = cfg.quantize(self._raster(position, side, cfg.coarse_radius))[None]
-        return cfg.assemble(fine[None], crop)[0].astype(np.float32)
+        out: np.ndarray = cfg.assemble(fine[None], crop)[0].astype(np.float32)
+        return out
 
     def _raster(self, position: Position, N: int, r: int) -> np.ndarray:
         """The ``(5, N, N)`` float32 channel values of the ``N × N`` cells whose low corner is

@@ -348,6 +348,17 @@ def _checkpoint(run: _Run, job: _Job) -> None:
     _write_csv(job.out / "eval.csv", EVAL_FIELDS, run.eval_rows)
 
 
+def _net_config(obs_cfg: ObsConfig, net_cfg: NetConfig | None) -> NetConfig:
+    """``net_cfg`` (default: the standard network for ``obs_cfg``), checked against the window."""
+    net_cfg = net_cfg or NetConfig(window=obs_cfg.window, in_channels=obs_cfg.n_channels)
+    if (net_cfg.window, net_cfg.in_channels) != (obs_cfg.window, obs_cfg.n_channels):
+        raise QuadgslError(
+            f"network window {net_cfg.window} / {net_cfg.in_channels} channels ≠ observation "
+            f"window {obs_cfg.window} / {obs_cfg.n_channels} channels"
+        )
+    return net_cfg
+
+
 def train(
     train_maps: list[GridMaps],
     eval_maps: list[GridMaps],
@@ -373,12 +384,7 @@ def train(
     job = _Job(Path(out), cfg, env_cfg, obs_cfg, [m.name for m in train_maps], list(eval_maps))
     check_run_folder(job.out, resume, force)
     check_settings(cfg, obs_cfg.window, obs_cfg.n_channels)
-    net_cfg = net_cfg or NetConfig(window=obs_cfg.window, in_channels=obs_cfg.n_channels)
-    if (net_cfg.window, net_cfg.in_channels) != (obs_cfg.window, obs_cfg.n_channels):
-        raise QuadgslError(
-            f"network window {net_cfg.window} / {net_cfg.in_channels} channels ≠ observation "
-            f"window {obs_cfg.window} / {obs_cfg.n_channels} channels"
-        )
+    net_cfg = _net_config(obs_cfg, net_cfg)
     config = run_config(cfg, env_cfg, obs_cfg, net_cfg, job.train_names, job.eval_maps)
     stored = resume and check_resume_config(job.out, config)
     job.out.mkdir(parents=True, exist_ok=True)

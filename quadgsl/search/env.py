@@ -241,9 +241,7 @@ class GridEnv:
         self._ar = np.arange(B)
         n, nk = obs_config.window, obs_config.window * obs_config.coarse
         self._window_view = sliding_window_view(self.planes, (n, n), axis=(2, 3))
-        self._coarse_view = (
-            sliding_window_view(self.planes, (nk, nk), axis=(2, 3)) if nk else None
-        )
+        self._coarse_view = sliding_window_view(self.planes, (nk, nk), axis=(2, 3)) if nk else None
         #: offsets of the fine and coarse crops' low corners from the robot's padded cell.
         self._off = r - obs_config.radius
         self._coff = r - obs_config.coarse_radius

@@ -22,8 +22,9 @@ Two options change the stack (both stored in the config, so checkpoints carry th
 - ``blind = True`` drops the concentration and wind channels (of both windows): the network
   sees visits and obstacles only.
 
-``ObsConfig.n_channels`` is the resulting channel count (5 by default). Same builder logic in the batched environment
-(``env.GridEnv``) and the deployment builder (``deploy.ObservationBuilder``).
+``ObsConfig.n_channels`` is the resulting channel count (5 by default). Same builder logic in
+the batched environment (``env.GridEnv``) and the deployment builder
+(``deploy.ObservationBuilder``).
 
 Values are stored in ``ObsConfig.dtype`` (float16 by default: half the bytes to copy per window,
 the precision the replay memory keeps anyway; relative rounding ≤ 2^-11 above 6.1e-5, absolute
@@ -76,7 +77,9 @@ class ObsConfig(DictRoundTrip):
         if self.dtype not in OBS_DTYPES:
             raise QuadgslError(f"observation dtype must be one of {OBS_DTYPES}, got {self.dtype!r}")
         if not 0 <= self.coarse <= 5:
-            raise QuadgslError(f"observation coarse must be 0 (none) to 5 cells/pixel, got {self.coarse}")
+            raise QuadgslError(
+                f"observation coarse must be 0 (none) to 5 cells/pixel, got {self.coarse}"
+            )
 
     @property
     def channels(self) -> tuple[int, ...]:

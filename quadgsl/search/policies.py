@@ -308,7 +308,10 @@ def make_batch_policy(
     if name in DQN_KINDS:
         scorer = _load_dqn(spec, arg)
         pol = DQNBatchPolicy(
-            scorer.net, safe=safe, name=scorer.name, blind_inputs=zeroed_inputs(spec, scorer.obs_cfg)
+            scorer.net,
+            safe=safe,
+            name=scorer.name,
+            blind_inputs=zeroed_inputs(spec, scorer.obs_cfg),
         )
         pol.obs_cfg, pol.env_cfg = scorer.obs_cfg, scorer.env_cfg
         pol.checkpoint = scorer.checkpoint

@@ -20,8 +20,9 @@ Batch = tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tens
 
 
 class ReplayBuffer:
-    """Per-environment rings of ``capacity`` slots: ``obs (C, B, channels, N, N)`` float16, ``action``,
-    ``reward``, ``done`` ``(C, B)``, ``valid`` ``(C, B, 8)`` (free headings at that observation)."""
+    """Per-environment rings of ``capacity`` slots: ``obs (C, B, channels, N, N)`` float16,
+    ``action``, ``reward``, ``done`` ``(C, B)``, ``valid`` ``(C, B, 8)`` (free headings at that
+    observation)."""
 
     def __init__(self, capacity: int, num_envs: int, window: int, channels: int = N_CHANNELS):
         self.C, self.B = int(capacity), int(num_envs)

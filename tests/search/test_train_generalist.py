@@ -45,7 +45,9 @@ def _net(obs: ObsConfig) -> NetConfig:
 
 @pytest.mark.slow
 @pytest.mark.parametrize(
-    "obs", [ObsConfig(window=19, coarse=2), ObsConfig(window=19, blind=True)], ids=["coarse", "blind"]
+    "obs",
+    [ObsConfig(window=19, coarse=2), ObsConfig(window=19, blind=True)],
+    ids=["coarse", "blind"],
 )
 def test_run_resumes_exactly_and_loads_as_a_policy(maps, tmp_path, obs) -> None:
     kw = dict(obs_cfg=obs, net_cfg=_net(obs), progress=False)
@@ -103,7 +105,7 @@ def test_pool_is_split_over_families_and_never_uses_reserved_seeds(tmp_path) -> 
     ]
     assert all(load_scenario(p).duration_s == 120.0 for p in paths)
     assert {2, 1301, 1311, 1333} <= set(reserved_seeds())
-    with pytest.raises(QuadgslError, match="1311.*wide validation"):
+    with pytest.raises(QuadgslError, match=r"1311.*wide validation"):
         PoolSpec(("classic", "wide"), 4, 1310)
     with pytest.raises(QuadgslError, match="unknown scenario family"):
         PoolSpec(("nope",), 4, 2000)
