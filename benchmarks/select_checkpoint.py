@@ -1,13 +1,18 @@
 """Model selection on a validation set: evaluate every ``policy_STEPS.pt`` snapshot of a training
 run on validation scenarios (neither trained on nor the held-out test maps) and name the best one.
 
-Best = highest validation success rate, then fewest mean steps. The chosen snapshot is then
-evaluated on the test maps separately (``bench_eval.py``); the test maps never take part in the
-choice.
+The validation maps are grouped by name without the trailing ``_NN`` (``wide_val_00`` and
+``wide_val_01`` → ``wide_val``), one group per family; each group is evaluated on its own and
+the score of a snapshot is the mean of the groups' success rates, so every family counts the same
+however many maps it has. Best = highest score, then fewest mean decisions (mean over groups).
+The maps are sampled at the height of the checkpoints' sensing mode (``robot``: the e-nose) and
+run with that mode. The chosen snapshot is then evaluated on the test suites separately
+(``quadgsl bench search``); the test maps never take part in the choice.
 
-    quadgsl fields generate --seed 4 --n 4 --prefix val --rough --out runs/val  # validation maps
-    python benchmarks/select_checkpoint.py --run runs/gen33 --scenarios runs/val/val_*.toml \\
-        --trials 100 --json
+    quadgsl fields generate --family wide --seed 1311 --n 4 --prefix wide_val --out runs/val
+    quadgsl fields generate --family gaden-like --seed 1331 --n 4 --prefix gaden_val --out runs/val
+    python benchmarks/select_checkpoint.py --run runs/generalist --scenarios runs/val/*.toml \\
+        --trials 50 --json
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ def main(argv: list[str] | None = None) -> int:
     from quadgsl.search.evaluate import evaluate_policy
     from quadgsl.search.maps import load_maps
     from quadgsl.search.policies import make_batch_policy
+    from quadgsl.search.sensing import policy_sensing, sensing_height
 
     snaps = []
     for p in sorted(Path(args.run).glob("policy_*.pt")):
@@ -49,24 +55,34 @@ def main(argv: list[str] | None = None) -> int:
             f"{args.min_step} in {args.run}"
         )
     try:
-        maps = [load_maps(s) for s in args.scenarios]
+        sensing = policy_sensing(make_batch_policy(f"dqn:{snaps[0][1]}")) or "ideal"
+        groups: dict[str, list] = {}
+        for s in args.scenarios:
+            key = re.sub(r"_\d+$", "", Path(s).stem)
+            groups.setdefault(key, []).append(load_maps(s, z=sensing_height(sensing)))
     except QuadgslError as exc:
         raise SystemExit(f"select_checkpoint: {exc}") from None
     rows = []
     for step, path in snaps:
-        s = evaluate_policy(make_batch_policy(f"dqn:{path}"), maps, args.trials, seed=args.seed)
-        rows.append(
-            {
-                "step": step,
-                "checkpoint": str(path),
-                "success_rate": s["success_rate"],
-                "mean_steps": s["mean_steps"],
-                "overhead_rate_median": s["overhead_rate_median"],
-            }
-        )
+        pol = make_batch_policy(f"dqn:{path}")
+        per = {
+            g: evaluate_policy(pol, maps, args.trials, seed=args.seed) for g, maps in groups.items()
+        }
+        row = {
+            "step": step,
+            "checkpoint": str(path),
+            "success_rate": round(sum(r["success_rate"] for r in per.values()) / len(per), 4),
+            "mean_steps": round(sum(r["mean_steps"] for r in per.values()) / len(per), 2),
+            "groups": {
+                g: {k: r[k] for k in ("success_rate", "mean_steps", "overhead_rate_median")}
+                for g, r in per.items()
+            },
+        }
+        rows.append(row)
+        detail = "  ".join(f"{g} {r['success_rate']:.3f}" for g, r in per.items())
         print(
-            f"{step:>8d}  success {s['success_rate']:.3f}  mean steps {s['mean_steps']:6.1f}  "
-            f"overhead median {s['overhead_rate_median']:.2f}",
+            f"{step:>8d}  success {row['success_rate']:.3f}  mean steps {row['mean_steps']:6.1f}"
+            f"  [{detail}]",
             flush=True,
         )
     best = max(rows, key=lambda r: (r["success_rate"], -r["mean_steps"]))
@@ -77,6 +93,7 @@ def main(argv: list[str] | None = None) -> int:
                 {
                     "run": args.run,
                     "validation": args.scenarios,
+                    "sensing": sensing,
                     "trials": args.trials,
                     "snapshots": rows,
                     "best": best,

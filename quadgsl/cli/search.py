@@ -151,7 +151,7 @@ def _add_pool_flags(p: argparse.ArgumentParser) -> None:
         type=A.non_negative_int,
         default=0,
         metavar="K",
-        help="add a coarse window of K cells per pixel (0: none; 3 covers a 30 m map)",
+        help="add a coarse window of K cells per pixel (0: none; 4 covers a 30 m map)",
     )
     p.add_argument(
         "--blind",

@@ -65,8 +65,8 @@ class ObsConfig(DictRoundTrip):
     wind_scale: float = 1.0
     #: storage dtype of the window values: float16 halves the memory traffic of the batched windows.
     dtype: str = "float16"
-    #: cells per pixel of a second, coarse window of the same side (0: none; 1–5): 3 covers
-    #: 46.5 m, the whole of a 30 m map from any cell of it.
+    #: cells per pixel of a second, coarse window of the same side (0: none; 1–5): at N = 31,
+    #: 2 reaches ±15.5 m around the robot, 4 ±31 m (a whole 30 m map from any cell of it).
     coarse: int = 0
     #: drop the concentration and wind channels (a policy that neither smells nor feels wind).
     blind: bool = False
