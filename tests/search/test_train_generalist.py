@@ -111,3 +111,24 @@ def test_pool_is_split_over_families_and_never_uses_reserved_seeds(tmp_path) -> 
         PoolSpec(("nope",), 4, 2000)
     with pytest.raises(QuadgslError, match="--pool-duration"):
         PoolSpec(("wide",), 4, 2000, duration_s=30.0)
+
+
+@pytest.mark.parametrize(
+    "extra, words",
+    [
+        (["--families", "nope"], "unknown scenario family"),
+        (["--families", "wide", "--pool-seed", "1311"], "reserved for the wide validation maps"),
+        (["--families", "classic,wide", "--pool", "1"], "smaller than the 2 families"),
+        ([], "give --scenarios, --families, or both"),
+        (["--scenarios", "synthetic:empty", "--conc-gain", "3", "1"], "--conc-gain"),
+        (["--scenarios", "synthetic:empty", "--coarse", "9"], "coarse"),
+    ],
+)
+def test_train_bad_pool_input_is_one_line_and_exit_2(capsys, tmp_path, extra, words) -> None:
+    from quadgsl.cli import main
+
+    out = tmp_path / "run"
+    assert main(["train", "--out", str(out), "--steps", "64", *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and words in err[0]
+    assert not (out / "pool").exists() or not any((out / "pool").iterdir())
