@@ -144,7 +144,10 @@ def _add_pool_flags(p: argparse.ArgumentParser) -> None:
         help="simulated time of the pool's scenarios (s; default the family's): cheaper builds",
     )
     p.add_argument(
-        "--workers", type=A.positive_int, default=2, help="field-build processes (default 2)"
+        "--workers",
+        type=A.positive_int,
+        default=None,
+        help="field-build processes of the pool (default: the cores available to this process)",
     )
     p.add_argument(
         "--coarse",
@@ -236,13 +239,18 @@ def _pool_maps(args: argparse.Namespace) -> list[Any]:
     if not args.families:
         return []
     # the pool pulls in the scenario generators and the plume builder: imported when asked
+    from quadgsl.experiments.executor import default_workers
     from quadgsl.experiments.train_pool import PoolSpec, build_pool, write_pool
     from quadgsl.search.sensing import sensing_height
 
     spec = PoolSpec(tuple(args.families), args.pool, args.pool_seed, args.pool_duration)
     paths = write_pool(spec, Path(args.out) / "pool")
     maps, _ = build_pool(
-        paths, args.dilate, sensing_height(args.sensing), args.workers, not args.no_progress
+        paths,
+        args.dilate,
+        sensing_height(args.sensing),
+        default_workers() if args.workers is None else args.workers,
+        not args.no_progress,
     )
     return maps
 
