@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     from quadgsl import QuadgslError
-    from quadgsl.search.evaluate import evaluate_policy
+    from quadgsl.search.evaluate import evaluate_policy, summarize
     from quadgsl.search.maps import load_maps
     from quadgsl.search.policies import make_batch_policy
     from quadgsl.search.sensing import policy_sensing, sensing_height
@@ -56,17 +56,22 @@ def main(argv: list[str] | None = None) -> int:
         )
     try:
         sensing = policy_sensing(make_batch_policy(f"dqn:{snaps[0][1]}")) or "ideal"
-        groups: dict[str, list] = {}
+        group_of: dict[str, str] = {}
+        maps = []
         for s in args.scenarios:
-            key = re.sub(r"_\d+$", "", Path(s).stem)
-            groups.setdefault(key, []).append(load_maps(s, z=sensing_height(sensing)))
+            m = load_maps(s, z=sensing_height(sensing))
+            group_of[m.name] = re.sub(r"_\d+$", "", Path(s).stem)
+            maps.append(m)
     except QuadgslError as exc:
         raise SystemExit(f"select_checkpoint: {exc}") from None
+    groups = sorted(set(group_of.values()))
     rows = []
     for step, path in snaps:
         pol = make_batch_policy(f"dqn:{path}")
+        # one batched run over every map, summarised per group
+        _, trials = evaluate_policy(pol, maps, args.trials, seed=args.seed, return_trials=True)
         per = {
-            g: evaluate_policy(pol, maps, args.trials, seed=args.seed) for g, maps in groups.items()
+            g: summarize(pol.name, [t for t in trials if group_of[t.scenario] == g]) for g in groups
         }
         row = {
             "step": step,

@@ -132,3 +132,28 @@ def test_train_bad_pool_input_is_one_line_and_exit_2(capsys, tmp_path, extra, wo
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and words in err[0]
     assert not (out / "pool").exists() or not any((out / "pool").iterdir())
+
+
+@pytest.mark.slow
+def test_select_checkpoint_scores_each_validation_group(maps, tmp_path, capsys) -> None:
+    import importlib.util
+    import json
+    import shutil
+    from pathlib import Path
+
+    obs = ObsConfig(window=19)
+    cfg = DQNConfig(**{**TINY.to_dict(), "total_steps": 128, "learning_starts": 64})
+    train([maps], [], tmp_path, cfg, obs_cfg=obs, net_cfg=_net(obs), progress=False)
+    shutil.copy(tmp_path / "policy.pt", tmp_path / "policy_00000128.pt")
+    script = Path(__file__).resolve().parents[2] / "benchmarks" / "select_checkpoint.py"
+    spec = importlib.util.spec_from_file_location("select_checkpoint", script)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    argv = ["--run", str(tmp_path), "--scenarios", "synthetic:empty", "synthetic:boxes"]
+    assert mod.main([*argv, "--trials", "3", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    best = out["best"]
+    assert set(best["groups"]) == {"synthetic:empty", "synthetic:boxes"}
+    rates = [g["success_rate"] for g in best["groups"].values()]
+    assert best["success_rate"] == pytest.approx(sum(rates) / 2, abs=1e-4)
