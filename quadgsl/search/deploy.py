@@ -98,25 +98,30 @@ class ObservationBuilder:
         obs_cfg.n_channels``: the fine window, and the coarse one with ``obs_cfg.coarse``), its
         values rounded to ``obs_cfg.dtype`` as the grid environment stores them."""
         cfg = self.cfg
-        fine = cfg.quantize(self._raster(position, cfg.window, cfg.radius))
+        N, r = cfg.window, cfg.radius
+        cy, cx = self.cell_of(position)
+        fine = cfg.quantize(self._raster(cy - r, cx - r, N))
         if cfg.plain:
             return fine
-        crop = None
+        coarse = None
         if cfg.coarse:
-            side = cfg.window * cfg.coarse
-            crop = cfg.quantize(self._raster(position, side, cfg.coarse_radius))[None]
-        out: np.ndarray = cfg.assemble(fine[None], crop)[0].astype(np.float32)
+            k = cfg.coarse
+            # the N × N pixels around the robot's pixel (pixels aligned to cell (0, 0))
+            crop = cfg.quantize(self._raster((cy // k - r) * k, (cx // k - r) * k, N * k))
+            blocks = crop.reshape(N_CHANNELS, N, k, N, k).transpose(1, 3, 0, 2, 4)
+            pix = cfg.pool_blocks(blocks.reshape(N * N, N_CHANNELS, k, k))
+            coarse = pix.reshape(N, N, N_CHANNELS).transpose(2, 0, 1)[None]
+        out: np.ndarray = cfg.assemble(fine[None], coarse)[0].astype(np.float32)
         return out
 
-    def _raster(self, position: Position, N: int, r: int) -> np.ndarray:
-        """The ``(5, N, N)`` float32 channel values of the ``N × N`` cells whose low corner is
-        ``r`` cells below and left of the robot's cell."""
+    def _raster(self, row0: int, col0: int, N: int) -> np.ndarray:
+        """The ``(5, N, N)`` float32 channel values of the ``N × N`` cells from cell
+        ``(row0, col0)`` up."""
         cfg = self.cfg
-        cy, cx = self.cell_of(position)
         ny, nx = self.occupancy.shape
         obs = np.zeros((N_CHANNELS, N, N), dtype=np.float32)
-        rows = cy - r + np.arange(N)
-        cols = cx - r + np.arange(N)
+        rows = row0 + np.arange(N)
+        cols = col0 + np.arange(N)
         rin = (rows >= 0) & (rows < ny)
         cin = (cols >= 0) & (cols < nx)
         obst = np.ones((N, N), dtype=np.float32)
@@ -125,11 +130,11 @@ class ObservationBuilder:
         if self.n == 0:
             return obs
         rec = self.records
-        iy = np.floor(rec[:, 1] / self.cell).astype(np.int64) - (cy - r)
-        ix = np.floor(rec[:, 0] / self.cell).astype(np.int64) - (cx - r)
+        iy = np.floor(rec[:, 1] / self.cell).astype(np.int64) - row0
+        ix = np.floor(rec[:, 0] / self.cell).astype(np.int64) - col0
         keep = (iy >= 0) & (iy < N) & (ix >= 0) & (ix < N)
         # inside the map only (a record outside the map has no cell)
-        keep &= (iy + cy - r >= 0) & (iy + cy - r < ny) & (ix + cx - r >= 0) & (ix + cx - r < nx)
+        keep &= (iy + row0 >= 0) & (iy + row0 < ny) & (ix + col0 >= 0) & (ix + col0 < nx)
         if not keep.any():
             return obs
         sel = np.flatnonzero(keep)

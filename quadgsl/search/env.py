@@ -37,6 +37,7 @@ from numpy.typing import ArrayLike
 
 from quadgsl import QuadgslError
 from quadgsl.io import DictRoundTrip
+from quadgsl.search import env_coarse as ec
 from quadgsl.search.maps import (
     DIHEDRAL,
     HEADING_OFFSETS_RC,
@@ -174,6 +175,8 @@ class MapStack:
         )
         self.obstacle_tpl = np.ones((M, 8, s + 2 * r, s + 2 * r), dtype=obs.np_dtype)
         self.obstacle_tpl[:, :, r : r + s, r : r + s] = self.occ_tf
+        #: the coarse planes' obstacle channel (M, 8, Sp + 2R, Sp + 2R), R = N // 2 (coarse only).
+        self.coarse_tpl = ec.coarse_template(self.obstacle_tpl, r, s, obs)
         # transformed flat cell iy·S + ix → original flat cell, per transform (8, S·S)
         iy, ix = np.divmod(np.arange(s * s), s)
         u = np.stack([ix, iy], axis=1) * 2 - (s - 1)  # doubled (x, y) offsets from the centre
@@ -211,10 +214,9 @@ class GridEnv:
         self.transforms = transforms
         self.autoreset = autoreset
         s, r, B = self.stack.S, obs_config.pad, self.B
-        #: planes padding (cells of "outside" around the map): both crops fit.
+        #: planes padding (cells of "outside" around the map).
         self.r = r
-        if self.stack.obstacle_tpl.shape[-1] != s + 2 * r:
-            raise QuadgslError("the map stack was built for another observation window")
+        ec.check_stack(self.stack.obstacle_tpl, self.stack.coarse_tpl, s, obs_config)
         cell = self.stack.cell
         self.move_dt = np.array(
             [cell / config.speed * (math.sqrt(2) if dx and dy else 1.0) for dx, dy in HEADING_STEPS]
@@ -239,12 +241,16 @@ class GridEnv:
         self.conc_gain = np.ones(B, dtype=np.float32)
         self.gain_range: tuple[float, float] | None = None
         self._ar = np.arange(B)
-        n, nk = obs_config.window, obs_config.window * obs_config.coarse
+        n = obs_config.window
         self._window_view = sliding_window_view(self.planes, (n, n), axis=(2, 3))
-        self._coarse_view = sliding_window_view(self.planes, (nk, nk), axis=(2, 3)) if nk else None
-        #: offsets of the fine and coarse crops' low corners from the robot's padded cell.
+        #: offset of the fine window's low corner from the robot's padded cell.
         self._off = r - obs_config.radius
-        self._coff = r - obs_config.coarse_radius
+        #: coarse planes (B, 5, Sp + 2R, Sp + 2R): pixel values, re-pooled where a measurement
+        #: lands (:func:`pool_pixels`); None without a coarse window.
+        self.cplanes = ec.coarse_planes(self.stack.coarse_tpl, B, obs_config)
+        self._coarse_view = (
+            None if self.cplanes is None else sliding_window_view(self.cplanes, (n, n), axis=(2, 3))
+        )
         self._rot = DIHEDRAL.astype(np.float32)
         #: the robot's sensors (robot sensing; their noise generator is spawned from ``rng``).
         self.sensors: GridSensors | None = None
@@ -292,15 +298,12 @@ class GridEnv:
         if self.sensors is not None:
             out["sensor_level"] = self.sensors.level.copy()
             out["sensor_rng"] = _json_bytes(self.sensors.rng.bit_generator.state)
-        if self.gain_range is not None:
-            out["conc_gain"] = self.conc_gain.copy()
-        return out
+        return {**out, **ec.extra_state(self)}
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
         for k in self.STATE_KEYS:
             getattr(self, k)[...] = np.asarray(state[k])
-        if "conc_gain" in state:
-            self.conc_gain[...] = np.asarray(state["conc_gain"])
+        ec.set_extra_state(self, state)
         if self.sensors is not None and "sensor_level" in state:
             self.sensors.level[...] = np.asarray(state["sensor_level"])
             raw = np.asarray(state["sensor_rng"], dtype=np.uint8).tobytes()
@@ -347,6 +350,8 @@ class GridEnv:
         pl[at + CH_WIND_Y * p * p] = wv[:, 1]
         self.last_conc[idx] = c
         self.last_wind[idx] = w
+        if self.cplanes is not None:
+            ec.pool_pixels(self, idx)
 
     # ----------------------------------------------------------------------------- reset / step
     def reset_envs(
@@ -377,6 +382,8 @@ class GridEnv:
         self.count[idx] = 0
         self.planes[idx] = 0.0
         self.planes[idx, CH_OBSTACLE] = self.stack.obstacle_tpl[map_id, tf]
+        if self.cplanes is not None:
+            ec.reset_pixels(self, idx, map_id, tf)
         if self.gain_range is not None:
             lo, hi = np.log(self.gain_range)
             self.conc_gain[idx] = np.exp(self.rng.uniform(lo, hi, size=idx.size))
@@ -412,10 +419,11 @@ class GridEnv:
         out: np.ndarray = self._window_view[sel, :, iy + self._off, ix + self._off]
         if self.obs_cfg.plain:
             return out
-        crop = None
+        coarse = None
         if self._coarse_view is not None:
-            crop = self._coarse_view[sel, :, iy + self._coff, ix + self._coff]
-        return self.obs_cfg.assemble(out, crop)
+            k = self.obs_cfg.coarse
+            coarse = self._coarse_view[sel, :, iy // k, ix // k]
+        return self.obs_cfg.assemble(out, coarse)
 
     def valid_actions(self) -> np.ndarray:
         """``(B, 8)`` bool: the headings that do not collide."""

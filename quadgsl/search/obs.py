@@ -13,12 +13,13 @@ column eastwards (``ix``), as in the map.
 
 Two options change the stack (both stored in the config, so checkpoints carry them):
 
-- ``coarse = k > 0`` adds a second ``(5, N, N)`` window of ``k × k`` cells per pixel around the
-  robot (``N·k`` cells wide: the whole of a 20–30 m map at ``k = 2``–3), pooled from the same
-  channel planes: visits the maximum, obstacles the fraction blocked (outside = blocked),
-  concentration the maximum, wind the mean over the measured cells (visits > 0) of the pixel.
-  Pixel ``(i, j)`` covers the cells ``pos − (N·k) // 2 + (i·k … i·k + k − 1)`` (rows alike);
-  the coarse channels follow the fine ones.
+- ``coarse = k > 0`` adds a second ``(5, N, N)`` window of ``k × k`` cells per pixel: the grid is
+  cut into pixels aligned to cell ``(0, 0)`` (pixel ``(I, J)`` holds the cells ``I·k … I·k + k − 1``
+  by ``J·k … J·k + k − 1``), and the window is the ``N × N`` pixels centred on the robot's pixel
+  (``pos // k``): ``N·k`` cells, the whole of a 20–30 m map at ``k = 2``–4. A pixel pools its
+  cells' channel values: visits the maximum, obstacles the fraction blocked (outside =
+  blocked), concentration the maximum, wind the mean over the measured cells (visits > 0). The
+  coarse channels follow the fine ones.
 - ``blind = True`` drops the concentration and wind channels (of both windows): the network
   sees visits and obstacles only.
 
@@ -92,44 +93,39 @@ class ObsConfig(DictRoundTrip):
         return len(self.channels) * (2 if self.coarse else 1)
 
     @property
-    def coarse_radius(self) -> int:
-        """``(N·k) // 2``: cells from the robot to the low edge of the coarse crop (0: none)."""
-        return (self.window * self.coarse) // 2
-
-    @property
     def pad(self) -> int:
-        """Cells of "outside" padding the channel planes need around the map for both crops."""
-        return max(self.radius, self.coarse_radius)
+        """Cells of "outside" padding the channel planes need around the map (the fine window's
+        radius; at least ``k`` so that a pixel on the map's edge lies inside the planes)."""
+        return max(self.radius, self.coarse)
 
     @property
     def plain(self) -> bool:
         """True for the single five-channel window (the observation is the fine crop itself)."""
         return not self.coarse and not self.blind
 
-    def assemble(self, fine: np.ndarray, crop: np.ndarray | None) -> np.ndarray:
+    def assemble(self, fine: np.ndarray, coarse: np.ndarray | None) -> np.ndarray:
         """The observation ``(B, n_channels, N, N)`` in the storage dtype from the fine windows
-        ``(B, 5, N, N)`` and, with ``coarse``, the coarse crops ``(B, 5, N·k, N·k)`` (values
-        already rounded to the storage dtype; they are pooled in float32 and rounded again)."""
+        ``(B, 5, N, N)`` and, with ``coarse``, the coarse windows ``(B, 5, N, N)``."""
         keep = list(self.channels)
         parts = [np.asarray(fine)[:, keep].astype(self.np_dtype, copy=False)]
         if self.coarse:
-            if crop is None:
-                raise QuadgslError("a coarse observation needs the coarse crop")
-            parts.append(self.pool(crop)[:, keep].astype(self.np_dtype))
+            if coarse is None:
+                raise QuadgslError("a coarse observation needs the coarse window")
+            parts.append(np.asarray(coarse)[:, keep].astype(self.np_dtype, copy=False))
         return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)
 
-    def pool(self, crop: np.ndarray) -> np.ndarray:
-        """Coarse window values ``(B, 5, N, N)`` float32 of crops ``(B, 5, N·k, N·k)``."""
-        B, n, k = crop.shape[0], self.window, self.coarse
-        x = np.asarray(crop, dtype=np.float32).reshape(B, N_CHANNELS, n, k, n, k)
-        out = np.empty((B, N_CHANNELS, n, n), dtype=np.float32)
-        out[:, CH_VISITS] = x[:, CH_VISITS].max(axis=(2, 4))
-        out[:, CH_OBSTACLE] = x[:, CH_OBSTACLE].mean(axis=(2, 4))
-        out[:, CH_CONC] = x[:, CH_CONC].max(axis=(2, 4))
-        seen = (x[:, CH_VISITS] > 0).sum(axis=(2, 4)).astype(np.float32)
-        wind = x[:, CH_WIND_X : CH_WIND_Y + 1].sum(axis=(3, 5))
+    def pool_blocks(self, blocks: np.ndarray) -> np.ndarray:
+        """Pixel values ``(n, 5)`` in the storage dtype of cell blocks ``(n, 5, k, k)`` (values
+        already rounded to the storage dtype; pooled in float32, one layout for every caller)."""
+        x = np.ascontiguousarray(blocks, dtype=np.float32)
+        out = np.empty((x.shape[0], N_CHANNELS), dtype=np.float32)
+        out[:, CH_VISITS] = x[:, CH_VISITS].max(axis=(1, 2))
+        out[:, CH_OBSTACLE] = x[:, CH_OBSTACLE].mean(axis=(1, 2))
+        out[:, CH_CONC] = x[:, CH_CONC].max(axis=(1, 2))
+        seen = (x[:, CH_VISITS] > 0).sum(axis=(1, 2)).astype(np.float32)
+        wind = x[:, CH_WIND_X : CH_WIND_Y + 1].sum(axis=(2, 3))
         out[:, CH_WIND_X : CH_WIND_Y + 1] = wind / np.maximum(seen, 1.0)[:, None]
-        return out
+        return out.astype(self.np_dtype)
 
     @property
     def radius(self) -> int:

@@ -44,17 +44,17 @@ def test_builder_equals_env_observation_with_coarse_and_blind(cfg: ObsConfig) ->
 
 def test_coarse_pooling_rules() -> None:
     cfg = ObsConfig(window=3, coarse=2, dtype="float32")
-    crop = np.zeros((1, 5, 6, 6), dtype=np.float32)
-    crop[0, 0, 0, 0], crop[0, 0, 0, 1] = 0.1, 0.3  # visits: max
-    crop[0, 1, 0, 0] = 1.0  # obstacles: fraction blocked
-    crop[0, 2, 1, 1] = 2.0  # concentration: max
-    crop[0, 3, 0, 0], crop[0, 3, 0, 1] = 1.0, 0.0  # wind: mean over the two measured cells
-    out = cfg.pool(crop)
-    assert out[0, 0, 0, 0] == pytest.approx(0.3)
-    assert out[0, 1, 0, 0] == pytest.approx(0.25)
-    assert out[0, 2, 0, 0] == pytest.approx(2.0)
-    assert out[0, 3, 0, 0] == pytest.approx(0.5)
-    assert (out[0, :, 1:, :] == 0).all() and (out[0, :, :, 1:] == 0).all()
+    blocks = np.zeros((2, 5, 2, 2), dtype=np.float32)
+    blocks[0, 0, 0, 0], blocks[0, 0, 0, 1] = 0.1, 0.3  # visits: max
+    blocks[0, 1, 0, 0] = 1.0  # obstacles: fraction blocked
+    blocks[0, 2, 1, 1] = 2.0  # concentration: max
+    blocks[0, 3, 0, 0], blocks[0, 3, 0, 1] = 1.0, 0.0  # wind: mean over the two measured cells
+    out = cfg.pool_blocks(blocks)
+    assert out[0, 0] == pytest.approx(0.3)
+    assert out[0, 1] == pytest.approx(0.25)
+    assert out[0, 2] == pytest.approx(2.0)
+    assert out[0, 3] == pytest.approx(0.5)
+    assert (out[1] == 0).all()
 
 
 def test_coarse_window_sees_the_whole_map_the_fine_one_does_not() -> None:
