@@ -4,13 +4,15 @@
 # are content-keyed in the cache ($QUADGSL_CACHE or ~/.cache/quadgsl), so a rerun builds nothing.
 #
 #   benchmarks/train_generalist.sh [OUT]             the full recipe (default OUT=runs/generalist)
-#   PILOT=1 benchmarks/train_generalist.sh runs/pilot   the small pilot (~15 min on 2 loaded cores)
+#   PILOT=1 benchmarks/train_generalist.sh runs/pilot   the small pilot (6.9 min after its field
+#                                                       builds on 2 cores at load 1-2)
 #
 # Expected costs on 2 cores (measured pieces in docs/search.md, "Training a generalist"):
 #   fields: a 15 m map (classic, wide, gaden-like) 15-80 s per build under load 5-6, two at a
 #   time (--workers 2); 48 maps ≈ 15-30 min once. A large (20-30 m) map costs up to ~26 min at its
 #   300 s duration; the pool shortens its pool maps with --pool-duration (the test maps keep theirs).
-#   training: the steps are the budget (≤ 60 min asked): set STEPS from the pilot's steps/s.
+#   training: ~2200 steps/s between evaluations at 32 environments (pilot, load 1-2): 1e6 steps
+#   ≈ 8-12 min per network with its evaluations; the sighted and blind runs fit 60 min.
 #   selection: snapshots × validation maps × TRIALS episodes, batched (minutes).
 # Seeds: the pool draws --pool-seed 2000 (+1 per family); test seeds (2, 1301-1303) and validation
 # seeds (4, 1311-1313, 1321-1323, 1331-1333) are refused by the pool and never trained on.
@@ -21,8 +23,8 @@ PILOT=${PILOT:-0}
 Q="nice -n 19 python -m quadgsl"
 
 if [[ "$PILOT" == 1 ]]; then
-  FAMILIES=classic,wide,gaden-like; POOL=9; NVAL=2; STEPS=${STEPS:-60000}
-  EVAL_EVERY=${EVAL_EVERY:-15000}; TRIALS=${TRIALS:-20}
+  FAMILIES=classic,wide,gaden-like; POOL=9; NVAL=2; STEPS=${STEPS:-300000}
+  EVAL_EVERY=${EVAL_EVERY:-50000}; TRIALS=${TRIALS:-20}
   COARSE=2; DURATION_FLAG=()
 else
   FAMILIES=${FAMILIES:-classic,wide,gaden-like,large}; POOL=${POOL:-48}; NVAL=${NVAL:-4}
