@@ -178,10 +178,14 @@ def _setup(
     torch.manual_seed(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
     env = GridEnv(train_maps, cfg.num_envs, np.random.default_rng(cfg.seed + 1), env_cfg, obs_cfg)
+    if cfg.randomizes_gain:
+        env.gain_range = cfg.conc_gain
     q = DuelingQNet(net_cfg)
     target = copy.deepcopy(q)
     opt = torch.optim.Adam(q.parameters(), lr=cfg.learning_rate)
-    buf = ReplayBuffer(max(2, cfg.buffer_size // cfg.num_envs), cfg.num_envs, obs_cfg.window)
+    buf = ReplayBuffer(
+        max(2, cfg.buffer_size // cfg.num_envs), cfg.num_envs, obs_cfg.window, obs_cfg.n_channels
+    )
     return _Run(q, target, opt, buf, env, rng, env.reset())
 
 
@@ -344,6 +348,17 @@ def _checkpoint(run: _Run, job: _Job) -> None:
     _write_csv(job.out / "eval.csv", EVAL_FIELDS, run.eval_rows)
 
 
+def _net_config(obs_cfg: ObsConfig, net_cfg: NetConfig | None) -> NetConfig:
+    """``net_cfg`` (default: the standard network for ``obs_cfg``), checked against the window."""
+    net_cfg = net_cfg or NetConfig(window=obs_cfg.window, in_channels=obs_cfg.n_channels)
+    if (net_cfg.window, net_cfg.in_channels) != (obs_cfg.window, obs_cfg.n_channels):
+        raise QuadgslError(
+            f"network window {net_cfg.window} / {net_cfg.in_channels} channels ≠ observation "
+            f"window {obs_cfg.window} / {obs_cfg.n_channels} channels"
+        )
+    return net_cfg
+
+
 def train(
     train_maps: list[GridMaps],
     eval_maps: list[GridMaps],
@@ -368,10 +383,8 @@ def train(
     :mod:`quadgsl.search.run_folder`."""
     job = _Job(Path(out), cfg, env_cfg, obs_cfg, [m.name for m in train_maps], list(eval_maps))
     check_run_folder(job.out, resume, force)
-    check_settings(cfg, obs_cfg.window)
-    net_cfg = net_cfg or NetConfig(window=obs_cfg.window)
-    if net_cfg.window != obs_cfg.window:
-        raise QuadgslError(f"network window {net_cfg.window} ≠ observation window {obs_cfg.window}")
+    check_settings(cfg, obs_cfg.window, obs_cfg.n_channels)
+    net_cfg = _net_config(obs_cfg, net_cfg)
     config = run_config(cfg, env_cfg, obs_cfg, net_cfg, job.train_names, job.eval_maps)
     stored = resume and check_resume_config(job.out, config)
     job.out.mkdir(parents=True, exist_ok=True)

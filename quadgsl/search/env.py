@@ -37,6 +37,7 @@ from numpy.typing import ArrayLike
 
 from quadgsl import QuadgslError
 from quadgsl.io import DictRoundTrip
+from quadgsl.search import env_coarse as ec
 from quadgsl.search.maps import (
     DIHEDRAL,
     HEADING_OFFSETS_RC,
@@ -139,7 +140,7 @@ class MapStack:
         self.cell = cells.pop()
         s = max(max(m.shape) for m in maps)
         self.S = s = max(s, size or 0)
-        r = obs.radius
+        r = obs.pad
         M = len(maps)
         T = max(len(m.times) for m in maps)
         self.occ = np.ones((M, s, s), dtype=bool)
@@ -174,6 +175,8 @@ class MapStack:
         )
         self.obstacle_tpl = np.ones((M, 8, s + 2 * r, s + 2 * r), dtype=obs.np_dtype)
         self.obstacle_tpl[:, :, r : r + s, r : r + s] = self.occ_tf
+        #: the coarse planes' obstacle channel (M, 8, Sp + 2R, Sp + 2R), R = N // 2 (coarse only).
+        self.coarse_tpl = ec.coarse_template(self.obstacle_tpl, r, s, obs)
         # transformed flat cell iy·S + ix → original flat cell, per transform (8, S·S)
         iy, ix = np.divmod(np.arange(s * s), s)
         u = np.stack([ix, iy], axis=1) * 2 - (s - 1)  # doubled (x, y) offsets from the centre
@@ -210,8 +213,10 @@ class GridEnv:
         self.rng = rng
         self.transforms = transforms
         self.autoreset = autoreset
-        s, r, B = self.stack.S, obs_config.radius, self.B
+        s, r, B = self.stack.S, obs_config.pad, self.B
+        #: planes padding (cells of "outside" around the map).
         self.r = r
+        ec.check_stack(self.stack.obstacle_tpl, self.stack.coarse_tpl, s, obs_config)
         cell = self.stack.cell
         self.move_dt = np.array(
             [cell / config.speed * (math.sqrt(2) if dx and dy else 1.0) for dx, dy in HEADING_STEPS]
@@ -231,9 +236,21 @@ class GridEnv:
         self.ret = np.zeros(B)
         self.last_conc = np.zeros(B, dtype=np.float32)
         self.last_wind = np.zeros((B, 2), dtype=np.float32)
+        #: per-env factor on the field's concentration (a release-rate scale); 1 unless
+        #: ``gain_range = (lo, hi)`` draws one log-uniformly per episode (training only).
+        self.conc_gain = np.ones(B, dtype=np.float32)
+        self.gain_range: tuple[float, float] | None = None
         self._ar = np.arange(B)
         n = obs_config.window
         self._window_view = sliding_window_view(self.planes, (n, n), axis=(2, 3))
+        #: offset of the fine window's low corner from the robot's padded cell.
+        self._off = r - obs_config.radius
+        #: coarse planes (B, 5, Sp + 2R, Sp + 2R): pixel values, re-pooled where a measurement
+        #: lands (:func:`pool_pixels`); None without a coarse window.
+        self.cplanes = ec.coarse_planes(self.stack.coarse_tpl, B, obs_config)
+        self._coarse_view = (
+            None if self.cplanes is None else sliding_window_view(self.cplanes, (n, n), axis=(2, 3))
+        )
         self._rot = DIHEDRAL.astype(np.float32)
         #: the robot's sensors (robot sensing; their noise generator is spawned from ``rng``).
         self.sensors: GridSensors | None = None
@@ -281,11 +298,12 @@ class GridEnv:
         if self.sensors is not None:
             out["sensor_level"] = self.sensors.level.copy()
             out["sensor_rng"] = _json_bytes(self.sensors.rng.bit_generator.state)
-        return out
+        return {**out, **ec.extra_state(self)}
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
         for k in self.STATE_KEYS:
             getattr(self, k)[...] = np.asarray(state[k])
+        ec.set_extra_state(self, state)
         if self.sensors is not None and "sensor_level" in state:
             self.sensors.level[...] = np.asarray(state["sensor_level"])
             raw = np.asarray(state["sensor_rng"], dtype=np.uint8).tobytes()
@@ -312,6 +330,8 @@ class GridEnv:
             tf, cell
         ]  # flat (M, T, S, S) index
         c = st.conc.reshape(-1)[src]
+        if self.gain_range is not None:
+            c = c * self.conc_gain[idx]
         w = st.wind.reshape(-1, 2)[src]  # (n, 2) original frame
         w = np.einsum("nij,nj->ni", self._rot[tf], w)
         if self.sensors is not None:
@@ -330,6 +350,8 @@ class GridEnv:
         pl[at + CH_WIND_Y * p * p] = wv[:, 1]
         self.last_conc[idx] = c
         self.last_wind[idx] = w
+        if self.cplanes is not None:
+            ec.pool_pixels(self, idx)
 
     # ----------------------------------------------------------------------------- reset / step
     def reset_envs(
@@ -360,6 +382,11 @@ class GridEnv:
         self.count[idx] = 0
         self.planes[idx] = 0.0
         self.planes[idx, CH_OBSTACLE] = self.stack.obstacle_tpl[map_id, tf]
+        if self.cplanes is not None:
+            ec.reset_pixels(self, idx, map_id, tf)
+        if self.gain_range is not None:
+            lo, hi = np.log(self.gain_range)
+            self.conc_gain[idx] = np.exp(self.rng.uniform(lo, hi, size=idx.size))
         self._measure(idx)
 
     def sample_episodes(
@@ -385,14 +412,18 @@ class GridEnv:
         return self.observe()
 
     def observe(self, idx: ArrayLike | None = None) -> np.ndarray:
-        """Observation windows ``(B, 5, N, N)`` of ``obs_config.dtype`` (``(len(idx), ...)`` for a
-        subset)."""
-        if idx is None:
-            out: np.ndarray = self._window_view[self._ar, :, self.pos[:, 0], self.pos[:, 1]]
+        """Observation windows ``(B, C, N, N)`` of ``obs_config.dtype`` (``C =
+        obs_config.n_channels``, 5 by default; ``(len(idx), ...)`` for a subset)."""
+        sel = self._ar if idx is None else np.asarray(idx, dtype=np.int64)
+        iy, ix = self.pos[sel, 0], self.pos[sel, 1]
+        out: np.ndarray = self._window_view[sel, :, iy + self._off, ix + self._off]
+        if self.obs_cfg.plain:
             return out
-        sel = np.asarray(idx, dtype=np.int64)
-        out = self._window_view[sel, :, self.pos[sel, 0], self.pos[sel, 1]]
-        return out
+        coarse = None
+        if self._coarse_view is not None:
+            k = self.obs_cfg.coarse
+            coarse = self._coarse_view[sel, :, iy // k, ix // k]
+        return self.obs_cfg.assemble(out, coarse)
 
     def valid_actions(self) -> np.ndarray:
         """``(B, 8)`` bool: the headings that do not collide."""

@@ -9,8 +9,23 @@ Channels (cell values; outside the map or never measured → 0 except the obstac
 3. wind x (east) and 4. wind y (north) of the newest measurement there, divided by ``wind_scale``.
 
 The robot is in the centre cell ``(N // 2, N // 2)``; row index grows northwards (``iy``) and
-column eastwards (``ix``), as in the map. Same builder logic in the batched environment
-(``env.GridEnv``) and the deployment builder (``deploy.ObservationBuilder``).
+column eastwards (``ix``), as in the map.
+
+Two options change the stack (both stored in the config, so checkpoints carry them):
+
+- ``coarse = k > 0`` adds a second ``(5, N, N)`` window of ``k × k`` cells per pixel: the grid is
+  cut into pixels aligned to cell ``(0, 0)`` (pixel ``(I, J)`` holds the cells ``I·k … I·k + k − 1``
+  by ``J·k … J·k + k − 1``), and the window is the ``N × N`` pixels centred on the robot's pixel
+  (``pos // k``): ``N·k`` cells, the whole of a 20–30 m map at ``k = 2``–4. A pixel pools its
+  cells' channel values: visits the maximum, obstacles the fraction blocked (outside =
+  blocked), concentration the maximum, wind the mean over the measured cells (visits > 0). The
+  coarse channels follow the fine ones.
+- ``blind = True`` drops the concentration and wind channels (of both windows): the network
+  sees visits and obstacles only.
+
+``ObsConfig.n_channels`` is the resulting channel count (5 by default). Same builder logic in
+the batched environment (``env.GridEnv``) and the deployment builder
+(``deploy.ObservationBuilder``).
 
 Values are stored in ``ObsConfig.dtype`` (float16 by default: half the bytes to copy per window,
 the precision the replay memory keeps anyway; relative rounding ≤ 2^-11 above 6.1e-5, absolute
@@ -51,12 +66,66 @@ class ObsConfig(DictRoundTrip):
     wind_scale: float = 1.0
     #: storage dtype of the window values: float16 halves the memory traffic of the batched windows.
     dtype: str = "float16"
+    #: cells per pixel of a second, coarse window of the same side (0: none; 1–5): at N = 31,
+    #: 2 reaches ±15.5 m around the robot, 4 ±31 m (a whole 30 m map from any cell of it).
+    coarse: int = 0
+    #: drop the concentration and wind channels (a policy that neither smells nor feels wind).
+    blind: bool = False
 
     def __post_init__(self) -> None:
         if self.window < 3 or self.window % 2 == 0:
             raise QuadgslError(f"observation window must be odd and ≥ 3, got {self.window}")
         if self.dtype not in OBS_DTYPES:
             raise QuadgslError(f"observation dtype must be one of {OBS_DTYPES}, got {self.dtype!r}")
+        if not 0 <= self.coarse <= 5:
+            raise QuadgslError(
+                f"observation coarse must be 0 (none) to 5 cells/pixel, got {self.coarse}"
+            )
+
+    @property
+    def channels(self) -> tuple[int, ...]:
+        """The channels kept of each window (all five; visits and obstacles when blind)."""
+        return (CH_VISITS, CH_OBSTACLE) if self.blind else tuple(range(N_CHANNELS))
+
+    @property
+    def n_channels(self) -> int:
+        """Channels of the observation: the kept channels of the fine (and coarse) window."""
+        return len(self.channels) * (2 if self.coarse else 1)
+
+    @property
+    def pad(self) -> int:
+        """Cells of "outside" padding the channel planes need around the map (the fine window's
+        radius; at least ``k`` so that a pixel on the map's edge lies inside the planes)."""
+        return max(self.radius, self.coarse)
+
+    @property
+    def plain(self) -> bool:
+        """True for the single five-channel window (the observation is the fine crop itself)."""
+        return not self.coarse and not self.blind
+
+    def assemble(self, fine: np.ndarray, coarse: np.ndarray | None) -> np.ndarray:
+        """The observation ``(B, n_channels, N, N)`` in the storage dtype from the fine windows
+        ``(B, 5, N, N)`` and, with ``coarse``, the coarse windows ``(B, 5, N, N)``."""
+        keep = list(self.channels)
+        parts = [np.asarray(fine)[:, keep].astype(self.np_dtype, copy=False)]
+        if self.coarse:
+            if coarse is None:
+                raise QuadgslError("a coarse observation needs the coarse window")
+            parts.append(np.asarray(coarse)[:, keep].astype(self.np_dtype, copy=False))
+        return parts[0] if len(parts) == 1 else np.concatenate(parts, axis=1)
+
+    def pool_blocks(self, blocks: np.ndarray) -> np.ndarray:
+        """Pixel values ``(n, 5)`` in the storage dtype of cell blocks ``(n, 5, k, k)`` (values
+        already rounded to the storage dtype; pooled in float32, one layout for every caller)."""
+        x = np.ascontiguousarray(blocks, dtype=np.float32)
+        out = np.empty((x.shape[0], N_CHANNELS), dtype=np.float32)
+        out[:, CH_VISITS] = x[:, CH_VISITS].max(axis=(1, 2))
+        out[:, CH_OBSTACLE] = x[:, CH_OBSTACLE].mean(axis=(1, 2))
+        out[:, CH_CONC] = x[:, CH_CONC].max(axis=(1, 2))
+        seen = (x[:, CH_VISITS] > 0).sum(axis=(1, 2)).astype(np.float32)
+        wind = x[:, CH_WIND_X : CH_WIND_Y + 1].sum(axis=(2, 3))
+        out[:, CH_WIND_X : CH_WIND_Y + 1] = wind / np.maximum(seen, 1.0)[:, None]
+        return out.astype(self.np_dtype)
 
     @property
     def radius(self) -> int:
