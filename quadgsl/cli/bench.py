@@ -12,8 +12,8 @@ from quadgsl.io import print_json
 
 #: the ``--policy`` grammar of the benchmark (the ``run``/``eval`` specs and the references).
 BENCH_POLICY_HELP = (
-    "dqn[:CKPT] | dqn-blind[:CKPT] | coverage | onnx:PATH | sb3:PATH | python:MODULE:CALLABLE | "
-    "gradient | surge-cast | surge-spiral | infotaxis | random"
+    "dqn[:CKPT] | dqn-blind[:CKPT] | dqn-zeroed[:CKPT] | coverage | onnx:PATH | sb3:PATH | "
+    "python:MODULE:CALLABLE | gradient | surge-cast | surge-spiral | infotaxis | random"
 )
 #: the policies run by default (``quadgsl.experiments.bench_search.DEFAULT_POLICIES``).
 DEFAULT_POLICIES = ["dqn", "dqn-blind", "coverage", "infotaxis", "surge-cast", "gradient", "random"]

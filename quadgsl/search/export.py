@@ -1,4 +1,5 @@
-"""ONNX export of a DQN policy: input ``obs`` ``(B, 5, N, N)`` float32 → output ``q`` ``(B, 8)``
+"""ONNX export of a DQN policy: input ``obs`` ``(B, C, N, N)`` float32 (C =
+``ObsConfig.n_channels``, 5 by default) → output ``q`` ``(B, 8)``
 (dynamic batch), with the observation settings, channels and heading convention as metadata
 (:func:`quadgsl.search.policy_models.onnx_metadata`; the action mask is applied outside the graph).
 The export is checked against torch with onnxruntime on random observations."""
@@ -28,7 +29,7 @@ def export_onnx(
     path = resolve_checkpoint(checkpoint)
     net, obs_cfg, env_cfg, _ = load_policy_checkpoint(path)
     n = obs_cfg.window
-    dummy = torch.zeros(1, 5, n, n)
+    dummy = torch.zeros(1, obs_cfg.n_channels, n, n)
     out = Path(out)
     exporter = "dynamo"
     with atomic_path(out, suffix=".onnx") as tmp:
@@ -57,7 +58,7 @@ def export_onnx(
                 dynamo=False,
             )
         _write_metadata(tmp, onnx_metadata(obs_cfg, env_cfg))
-    diff, same = check_onnx(net, out, n, seed, check_batch)
+    diff, same = check_onnx(net, out, n, seed, check_batch, obs_cfg.n_channels)
     if diff > 1e-5 or not same:
         raise QuadgslError(f"ONNX export {out} disagrees with torch (max abs diff {diff:.2e})")
     return {
@@ -82,15 +83,22 @@ def _write_metadata(path: Path, meta: dict[str, str]) -> None:
 
 
 def check_onnx(
-    net: DuelingQNet, onnx_path: str | Path, window: int, seed: int = 0, batch: int = 64
+    net: DuelingQNet,
+    onnx_path: str | Path,
+    window: int,
+    seed: int = 0,
+    batch: int = 64,
+    channels: int = 5,
 ) -> tuple[float, bool]:
-    """Max |onnxruntime − torch| over random observations, and whether the argmax actions agree."""
+    """Max |onnxruntime − torch| over random ``(batch, channels, window, window)`` observations,
+    and whether the argmax actions agree."""
     import onnxruntime as ort  # optional dependency, needed only to check an export
 
     rng = np.random.default_rng(seed)
-    obs = rng.random((batch, 5, window, window), dtype=np.float32)
+    obs = rng.random((batch, channels, window, window), dtype=np.float32)
     obs[:, 1] = obs[:, 1] > 0.8  # obstacle channel is binary
-    obs[:, 3:] = obs[:, 3:] * 2 - 1  # wind channels are signed
+    if channels >= 5:
+        obs[:, 3:5] = obs[:, 3:5] * 2 - 1  # wind channels are signed
     sess = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
     q_onnx = sess.run(["q"], {"obs": obs})[0]
     with torch.no_grad():

@@ -149,10 +149,11 @@ class OnnxPolicy(ScoringPolicy):
         n = self.obs_cfg.window
         inputs = {i.name: i.shape for i in self.session.get_inputs()}
         shape = inputs.get("obs")
-        if shape is None or list(shape[1:]) != [N_CHANNELS, n, n]:
+        c = self.obs_cfg.n_channels
+        if shape is None or list(shape[1:]) != [c, n, n]:
             raise QuadgslError(
                 f"ONNX model {self.path}: input 'obs' has shape {shape}, expected "
-                f"[batch, {N_CHANNELS}, {n}, {n}] (quadgsl.window {n})"
+                f"[batch, {c}, {n}, {n}] (quadgsl.window {n})"
             )
 
     def scores(self, obs: np.ndarray) -> np.ndarray:
