@@ -52,14 +52,9 @@ METRICS = (
 def _one(job):
     import dataclasses
 
-    import numpy as np
-
     from quadgsl.control.config import ControllerConfig
     from quadgsl.robot.params import DEFAULT_PARAMS
-    from quadgsl.robot.world import build_world
-    from quadgsl.sim.localization import make_estimator
-    from quadgsl.sim.walk import Walker, WalkParams, make_terrain
-    from quadgsl.sim.walk_params import start_pose
+    from quadgsl.sim.walk import run_walk
 
     robot, name, terrain, seed, seconds, extra, state = job
     armature, overrides = ROBOTS[robot]
@@ -70,22 +65,8 @@ def _one(job):
         servo = dataclasses.replace(servo, rotor_inertia=armature / servo.gear_ratio**2)
         params = dataclasses.replace(params, servo=servo)
     cfg = ControllerConfig().with_values(overrides)
-    cmd = COMMANDS[name]
-    wp = WalkParams()
-    spec = make_terrain(terrain, cmd, seconds, seed, wp)
-    rng = np.random.default_rng(seed)  # the pose, then the estimator: run_walk's order
-    pose = start_pose(spec, cmd, seconds, rng, wp)
-    walker = Walker(
-        build_world(spec, start=pose, params=params),
-        cfg,
-        log_capacity=1024,
-        estimator=make_estimator(state, cfg.dt, rng, None),
-    )
-    for _ in range(int(round(seconds / cfg.dt))):
-        walker.step(cmd)
-        if walker.fallen:
-            break
-    m = walker.metrics(cmd)
+    res = run_walk(terrain, COMMANDS[name], seconds, seed, cfg, robot_params=params, state=state)
+    m = res.metrics
     return robot, name, terrain, seed, {k: m[k] for k in (*METRICS, "fell")}
 
 
