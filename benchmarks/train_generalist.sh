@@ -31,6 +31,8 @@ else
   STEPS=${STEPS:-1000000}; EVAL_EVERY=${EVAL_EVERY:-100000}; TRIALS=${TRIALS:-50}
   COARSE=${COARSE:-4}; DURATION_FLAG=(--pool-duration "${POOL_DURATION:-150}")
 fi
+# potential-based reward shaping (training only, quadgsl.search.shaping), the same for both runs
+SHAPING=${SHAPING:-0.02}
 VAL="$OUT/val"
 mkdir -p "$VAL"
 
@@ -46,14 +48,14 @@ done
 # 2. pool + training (robot sensing, coarse second window, release-rate gain per episode);
 #    the pool's fields are built first, two processes, with a progress bar
 $Q train --families "$FAMILIES" --pool "$POOL" --pool-seed 2000 "${DURATION_FLAG[@]}" \
-  --coarse "$COARSE" --conc-gain 0.3 3 --sensing robot --steps "$STEPS" \
+  --coarse "$COARSE" --conc-gain 0.3 3 --shaping "$SHAPING" --sensing robot --steps "$STEPS" \
   --eval-every "$EVAL_EVERY" --checkpoint-every "$EVAL_EVERY" --eval-trials "$TRIALS" \
   --eval-scenarios "$VAL"/*.toml --out "$OUT/sighted" --json | tail -1 > "$OUT/sighted.json"
 
 # 3. the dqn-blind reference: the same recipe without the concentration and wind channels
 if [[ "${BLIND:-1}" == 1 ]]; then
   $Q train --families "$FAMILIES" --pool "$POOL" --pool-seed 2000 "${DURATION_FLAG[@]}" \
-    --coarse "$COARSE" --blind --sensing robot --steps "$STEPS" \
+    --coarse "$COARSE" --blind --shaping "$SHAPING" --sensing robot --steps "$STEPS" \
     --eval-every "$EVAL_EVERY" --checkpoint-every "$EVAL_EVERY" --eval-trials "$TRIALS" \
     --eval-scenarios "$VAL"/*.toml --out "$OUT/blind" --json | tail -1 > "$OUT/blind.json"
 fi

@@ -169,6 +169,14 @@ def _add_pool_flags(p: argparse.ArgumentParser) -> None:
         metavar=("LO", "HI"),
         help="per-episode concentration factor range, log-uniform (default 1 1: off)",
     )
+    p.add_argument(
+        "--shaping",
+        type=float,
+        default=None,
+        metavar="KAPPA",
+        help="potential-based reward shaping, kappa per decision nearer the goal (training "
+        "only; default 0: off; 0.02 is the generalist recipe's)",
+    )
 
 
 def _add_eval(sub: argparse._SubParsersAction) -> None:
@@ -273,6 +281,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         "learning_starts": args.learning_starts,
         "buffer_size": args.buffer,
         "log_every": args.log_every,
+        "shaping": args.shaping,
     }
     cfg = dataclasses.replace(cfg, **{k: v for k, v in over.items() if v is not None})
     if args.no_double_q:

@@ -57,6 +57,7 @@ from quadgsl.search.run_folder import (
     run_config,
     write_run_config,
 )
+from quadgsl.search.shaping import Shaping
 from quadgsl.search.train_log import TrainLog
 
 __all__ = [
@@ -160,6 +161,8 @@ class _Run:
     losses: list[float] = field(default_factory=list)
     log_rows: list[dict[str, Any]] = field(default_factory=list)
     eval_rows: list[dict[str, Any]] = field(default_factory=list)
+    #: the training-only reward shaping (``DQNConfig.shaping > 0``).
+    shaping: Shaping | None = None
 
     def seconds(self) -> float:
         return self.t_used + time.time() - self.t0
@@ -186,7 +189,10 @@ def _setup(
     buf = ReplayBuffer(
         max(2, cfg.buffer_size // cfg.num_envs), cfg.num_envs, obs_cfg.window, obs_cfg.n_channels
     )
-    return _Run(q, target, opt, buf, env, rng, env.reset())
+    run = _Run(q, target, opt, buf, env, rng, env.reset())
+    if cfg.shaping > 0:
+        run.shaping = Shaping(env.stack.occ, env.stack.source, cfg.shaping, cfg.gamma)
+    return run
 
 
 def _restore(run: _Run, ck_path: Path, cfg: DQNConfig) -> None:
@@ -233,8 +239,12 @@ def _collect(run: _Run, cfg: DQNConfig, eps: float) -> None:
     # uniform among the free headings
     random_valid = (run.rng.random((B, 8)) + valid).argmax(axis=1)
     actions = np.where(explore, random_valid, greedy)
-    next_obs, reward, term, trunc, info = run.env.step(actions)
+    env = run.env
+    before = (env.map_id.copy(), env.tf.copy(), env.pos.copy())
+    next_obs, reward, term, trunc, info = env.step(actions)
     assert next_obs is not None  # observe=True
+    if run.shaping is not None:
+        reward = reward + run.shaping.bonus(*before, actions, info["collision"], info["success"])
     run.buf.add(run.obs, actions, reward, term | trunc, valid)
     run.obs = next_obs
     if "done_idx" in info:

@@ -3,6 +3,7 @@ frozen dataclass with a reason per value; stored in every checkpoint and run fol
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from quadgsl import QuadgslError
@@ -58,8 +59,14 @@ class DQNConfig(DictRoundTrip):
     #: training reset (a release-rate scale of the field; ``(1, 1)``: off). Evaluation never
     #: scales. ``(0.3, 3)`` spans a decade around the generated release rates.
     conc_gain: tuple[float, float] = (1.0, 1.0)
+    #: κ of the potential-based shaping ``γΦ(s') − Φ(s)``, ``Φ = −κ · decisions to the goal``
+    #: (:mod:`quadgsl.search.shaping`; training only, 0: off). 0.02 makes a move towards the
+    #: source worth twice the step cost; success (+1) still dominates a whole search.
+    shaping: float = 0.0
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.shaping) and 0.0 <= self.shaping <= 1.0):
+            raise QuadgslError(f"--shaping must be in [0, 1], got {self.shaping}")
         gain = tuple(float(v) for v in self.conc_gain)
         if len(gain) != 2 or not 0.01 <= gain[0] <= gain[1] <= 100.0:
             raise QuadgslError(
