@@ -170,6 +170,15 @@ def _add_pool_flags(p: argparse.ArgumentParser) -> None:
         help="per-episode concentration factor range, log-uniform (default 1 1: off)",
     )
     p.add_argument(
+        "--noise-gain",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("LO", "HI"),
+        help="per-episode factor range on the sensors' noise, log-uniform (robot sensing; "
+        "default 1 1: off)",
+    )
+    p.add_argument(
         "--shaping",
         type=float,
         default=None,
@@ -288,6 +297,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         cfg = dataclasses.replace(cfg, double_q=False)
     if args.conc_gain is not None:
         cfg = dataclasses.replace(cfg, conc_gain=tuple(args.conc_gain))
+    if args.noise_gain is not None:
+        cfg = dataclasses.replace(cfg, noise_gain=tuple(args.noise_gain))
     obs_cfg = ObsConfig(coarse=args.coarse, blind=args.blind)
     check_settings(cfg, obs_cfg.window, obs_cfg.n_channels)
     if not args.scenarios and not args.families:

@@ -183,6 +183,10 @@ def _setup(
     env = GridEnv(train_maps, cfg.num_envs, np.random.default_rng(cfg.seed + 1), env_cfg, obs_cfg)
     if cfg.randomizes_gain:
         env.gain_range = cfg.conc_gain
+    if cfg.randomizes_noise:
+        if env.sensors is None:
+            raise QuadgslError("--noise-gain needs robot sensing (--sensing robot)")
+        env.sensors.noise_range = cfg.noise_gain
     q = DuelingQNet(net_cfg)
     target = copy.deepcopy(q)
     opt = torch.optim.Adam(q.parameters(), lr=cfg.learning_rate)

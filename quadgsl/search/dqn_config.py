@@ -63,6 +63,10 @@ class DQNConfig(DictRoundTrip):
     #: (:mod:`quadgsl.search.shaping`; training only, 0: off). 0.02 makes a move towards the
     #: source worth twice the step cost; success (+1) still dominates a whole search.
     shaping: float = 0.0
+    #: per-episode factor range ``(lo, hi)`` on the robot sensors' noise draws (gas and wind),
+    #: log-uniform at every training reset (``(1, 1)``: off; robot sensing only). Evaluation
+    #: never scales.
+    noise_gain: tuple[float, float] = (1.0, 1.0)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.shaping) and 0.0 <= self.shaping <= 1.0):
@@ -73,8 +77,19 @@ class DQNConfig(DictRoundTrip):
                 f"--conc-gain must be LO HI with 0.01 ≤ LO ≤ HI ≤ 100, got {self.conc_gain}"
             )
         object.__setattr__(self, "conc_gain", gain)
+        noise = tuple(float(v) for v in self.noise_gain)
+        if len(noise) != 2 or not 0.1 <= noise[0] <= noise[1] <= 10.0:
+            raise QuadgslError(
+                f"--noise-gain must be LO HI with 0.1 ≤ LO ≤ HI ≤ 10, got {self.noise_gain}"
+            )
+        object.__setattr__(self, "noise_gain", noise)
 
     @property
     def randomizes_gain(self) -> bool:
         """Whether training draws a concentration factor per episode."""
         return self.conc_gain != (1.0, 1.0)
+
+    @property
+    def randomizes_noise(self) -> bool:
+        """Whether training draws a sensor-noise factor per episode."""
+        return self.noise_gain != (1.0, 1.0)

@@ -384,9 +384,7 @@ class GridEnv:
         self.planes[idx, CH_OBSTACLE] = self.stack.obstacle_tpl[map_id, tf]
         if self.cplanes is not None:
             ec.reset_pixels(self, idx, map_id, tf)
-        if self.gain_range is not None:
-            lo, hi = np.log(self.gain_range)
-            self.conc_gain[idx] = np.exp(self.rng.uniform(lo, hi, size=idx.size))
+        ec.draw_gains(self, idx)
         self._measure(idx)
 
     def sample_episodes(

@@ -1,5 +1,6 @@
 """The coarse window's planes of the batched environment (``ObsConfig.coarse = k``), and the
-environment's optional state entries (coarse planes, per-episode concentration gains).
+environment's optional state entries (coarse planes, per-episode concentration and sensor-noise
+gains) and their draws.
 
 The navigation grid is cut into ``k × k``-cell pixels aligned to cell ``(0, 0)`` of each
 environment's (transformed) ``S × S`` grid: ``Sp = ceil(S / k)`` pixels a side, padded by
@@ -32,14 +33,29 @@ def reset_pixels(env: Any, idx: np.ndarray, map_id: np.ndarray, tf: np.ndarray) 
     env.cplanes[idx, CH_OBSTACLE] = env.stack.coarse_tpl[map_id, tf]
 
 
+def draw_gains(env: Any, idx: np.ndarray) -> None:
+    """The per-episode factors of envs ``idx`` at an episode start, each log-uniform in its
+    range when one is set (training only): the concentration gain (``env.gain_range``), then
+    the sensor-noise gain (``env.sensors.noise_range``), both from ``env.rng``."""
+    if env.gain_range is not None:
+        lo, hi = np.log(env.gain_range)
+        env.conc_gain[idx] = np.exp(env.rng.uniform(lo, hi, size=idx.size))
+    sensors = env.sensors
+    if sensors is not None and sensors.noise_range is not None:
+        lo, hi = np.log(sensors.noise_range)
+        sensors.noise_gain[idx] = np.exp(env.rng.uniform(lo, hi, size=idx.size))
+
+
 def extra_state(env: Any) -> dict[str, np.ndarray]:
-    """The optional state arrays of a ``GridEnv``: ``cplanes`` (coarse window) and
-    ``conc_gain`` (per-episode gains drawn)."""
+    """The optional state arrays of a ``GridEnv``: ``cplanes`` (coarse window),
+    ``conc_gain`` and ``noise_gain`` (per-episode gains drawn)."""
     out = {}
     if env.cplanes is not None:
         out["cplanes"] = env.cplanes.copy()
     if env.gain_range is not None:
         out["conc_gain"] = env.conc_gain.copy()
+    if env.sensors is not None and env.sensors.noise_range is not None:
+        out["noise_gain"] = env.sensors.noise_gain.copy()
     return out
 
 
@@ -49,6 +65,8 @@ def set_extra_state(env: Any, state: dict[str, np.ndarray]) -> None:
         env.cplanes[...] = np.asarray(state["cplanes"])
     if "conc_gain" in state:
         env.conc_gain[...] = np.asarray(state["conc_gain"])
+    if "noise_gain" in state and env.sensors is not None:
+        env.sensors.noise_gain[...] = np.asarray(state["noise_gain"])
 
 
 def coarse_template(

@@ -31,6 +31,12 @@ through their moments, NDIR rounding as a uniform error). The body draws every s
 (``samples``, kept for comparison; the MOX, whose inversion is not linear, always draws its
 samples). Sensor noise comes from a generator spawned from the environment's (``ideal`` never
 draws it, so ideal runs stay as they were).
+
+Noise-level randomization (training, ``DQNConfig.noise_gain``): ``GridSensors.noise_range =
+(lo, hi)`` multiplies every standard-normal draw of an episode (gas and wind, reading or sample)
+by one factor per environment, drawn log-uniformly at the episode's start. It scales the noise's
+spread exactly for the Gaussian parts (NDIR, the unclamped PID and anemometer); the means of the
+clamped parts (the PID at 0 ppm, the anemometer's direction bias) stay those of the nominal σ.
 """
 
 from __future__ import annotations
@@ -147,13 +153,20 @@ class _GasKind:
         return sb.pid_mean_read(mean_state, z, m.noise_ppm, self.k), new
 
     def sense(
-        self, level: np.ndarray, c: np.ndarray, move: np.ndarray, rng: np.random.Generator
+        self,
+        level: np.ndarray,
+        c: np.ndarray,
+        move: np.ndarray,
+        rng: np.random.Generator,
+        scale: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """``(reading ppm above background (n,), new state (n,))`` after a move of kind ``move``
         (0 orthogonal, 1 diagonal) towards true concentration ``c (n,)`` from state ``level``,
-        each of the ``k`` recorded samples drawn."""
+        each of the ``k`` recorded samples drawn (the draws times ``scale (n,)`` when given)."""
         m = self.model
         z = rng.standard_normal((len(c), self.k))
+        if scale is not None:
+            z *= scale[:, None]
         if isinstance(m, MoxSensor):
             mm = m.model
             target = sb.mox_steady_ratio(c, mm.a, mm.b, mm.clean_air_ratio)
@@ -202,6 +215,11 @@ class GridSensors:
         )
         #: the gas sensor state of each environment (ppm, or RS/R0 for a MOX).
         self.level = np.zeros(int(num_envs))
+        #: ``(lo, hi)``: a per-episode factor on every noise draw, log-uniform (training only;
+        #: ``quadgsl.search.env_coarse.draw_gains``); None: the sensors' own noise.
+        self.noise_range: tuple[float, float] | None = None
+        #: the noise factor of each environment's episode (1 unless ``noise_range`` is set).
+        self.noise_gain = np.ones(int(num_envs), dtype=np.float32)
 
     def sense(
         self,
@@ -216,11 +234,14 @@ class GridSensors:
         start) towards the true cell values ``c (n,)`` ppm and ``w (n, 2)`` m/s."""
         c = np.asarray(c, dtype=np.float64)
         w = np.asarray(w, dtype=np.float32)
+        scale = None if self.noise_range is None else self.noise_gain[idx]
         if self.draw == "samples":
-            gas = self._gas(idx, map_id, c, move, None)
-            return gas, self._wind(w)
+            gas = self._gas(idx, map_id, c, move, None, scale)
+            return gas, self._wind(w, scale)
         z = self.rng.standard_normal((3, len(idx)), dtype=np.float32)
-        gas = self._gas(idx, map_id, c, move, z[0])
+        if scale is not None:
+            z *= scale
+        gas = self._gas(idx, map_id, c, move, z[0], scale)
         an = self.anemometer
         wind = sb.anemometer_mean_read(
             w, z[1:].T, an.noise_speed, an.noise_direction, self.k_wind
@@ -234,9 +255,11 @@ class GridSensors:
         c: np.ndarray,
         move: np.ndarray | None,
         z: np.ndarray | None,
+        scale: np.ndarray | None = None,
     ) -> np.ndarray:
         """The gas readings of :meth:`sense` (``z (n,)``: one draw per reading for the ``mean``
-        draws of a PID / NDIR; None: every sample drawn); updates the sensor states."""
+        draws of a PID / NDIR, already scaled; None: every sample drawn, times ``scale (n,)``
+        when given); updates the sensor states."""
         gas = np.empty(len(idx))
         mv = np.zeros(len(idx), dtype=np.int64) if move is None else move
         if len(self.kinds) == 1:
@@ -247,16 +270,19 @@ class GridSensors:
             cs = c[sel]
             level = g.initial(cs) if move is None else self.level[idx[sel]]
             if z is None or g.kind == "mox":
-                gas[sel], self.level[idx[sel]] = g.sense(level, cs, mv[sel], self.rng)
+                sc = None if scale is None else scale[sel]
+                gas[sel], self.level[idx[sel]] = g.sense(level, cs, mv[sel], self.rng, sc)
             else:
                 gas[sel], self.level[idx[sel]] = g.sense_mean(level, cs, mv[sel], z[sel])
         return gas
 
-    def _wind(self, w: np.ndarray) -> np.ndarray:
+    def _wind(self, w: np.ndarray, scale: np.ndarray | None = None) -> np.ndarray:
         """The wind reading ``(n, 2)``: the vector mean of the anemometer's samples over the
-        window (float32: the precision of the observation channels)."""
+        window (float32: the precision of the observation channels); draws times ``scale``."""
         an = self.anemometer
         z = self.rng.standard_normal((len(w), self.k_wind, 2), dtype=np.float32)
+        if scale is not None:
+            z *= scale[:, None, None]
         speed, direction = sb.anemometer_read(
             w[:, None, :], z, an.noise_speed, an.noise_direction, wrap=False
         )

@@ -229,3 +229,60 @@ def test_cli_refuses_a_sensing_mismatch_and_an_unknown_mode(
     assert main([*args, "--sensing", "robot", "--out", str(out)]) == 2
     assert "trained with ideal sensing" in capsys.readouterr().err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("draw", ["mean", "samples"])
+@pytest.mark.parametrize("kind", ["pid", "co2", "mox"])
+def test_noise_gain_scales_the_spread_of_the_readings(kind: str, draw: str) -> None:
+    """A noise factor of 3 triples the spread of the readings around the same mean level (far
+    from any clamp), and a factor of 1 gives the very draws of the nominal sensor."""
+    n = 4000
+    spreads = []
+    for gain in (1.0, 3.0):
+        sens = GridSensors([kind], n, MOVE_S, WINDOW_S, np.random.default_rng(4), draw=draw)
+        sens.noise_range = (gain, gain)
+        sens.noise_gain[:] = gain
+        idx, maps = np.arange(n), np.zeros(n, dtype=np.int64)
+        c = np.full(n, 50.0 if kind != "co2" else 2000.0)
+        w = np.tile(np.array([0.8, 0.0], dtype=np.float32), (n, 1))
+        sens.sense(idx, maps, c, w, None)
+        gas, wind = sens.sense(idx, maps, c, w, np.zeros(n, dtype=np.int64))
+        spreads.append((gas.std(), wind[:, 1].std()))
+        if gain == 1.0:
+            plain = GridSensors([kind], n, MOVE_S, WINDOW_S, np.random.default_rng(4), draw=draw)
+            plain.sense(idx, maps, c, w, None)
+            g0, w0 = plain.sense(idx, maps, c, w, np.zeros(n, dtype=np.int64))
+            assert np.array_equal(g0, gas) and np.array_equal(w0, wind)
+    (g1, w1), (g3, w3) = spreads
+    assert g3 / g1 == pytest.approx(3.0, rel=0.15)
+    assert w3 / w1 == pytest.approx(3.0, rel=0.15)
+
+
+def test_noise_gain_is_drawn_per_episode_only_when_asked(tiny_field: Path) -> None:
+    maps = load_maps(str(tiny_field), z=enose_height())
+    env = GridEnv([maps], 32, np.random.default_rng(2))
+    env.reset()
+    assert env.sensors is not None and (env.sensors.noise_gain == 1).all()
+    assert "noise_gain" not in env.get_state()
+    env.sensors.noise_range = (0.5, 2.0)
+    env.reset()
+    g = env.sensors.noise_gain.copy()
+    assert 0.5 <= g.min() < g.max() <= 2.0
+    state = env.get_state()
+    other = GridEnv([maps], 32, np.random.default_rng(9))
+    assert other.sensors is not None
+    other.sensors.noise_range = (0.5, 2.0)
+    other.set_state(state)
+    assert np.array_equal(other.sensors.noise_gain, g)
+
+
+def test_noise_gain_needs_robot_sensing_and_a_sane_range(tiny_field: Path, tmp_path) -> None:
+    from quadgsl.search.dqn import DQNConfig, train
+
+    with pytest.raises(QuadgslError, match="--noise-gain"):
+        DQNConfig(noise_gain=(2.0, 1.0))
+    maps = load_maps(str(tiny_field))
+    cfg = DQNConfig(total_steps=64, num_envs=8, learning_starts=32, noise_gain=(0.5, 2.0))
+    with pytest.raises(QuadgslError, match="needs robot sensing"):
+        train([maps], [], tmp_path / "r", cfg, env_cfg=EnvConfig(sensing="ideal"), progress=False)
+    assert not (tmp_path / "r" / "policy.pt").exists()
