@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import logging
 import os
+import re
 import sys
 from collections.abc import Sequence
 from typing import NoReturn
@@ -96,6 +98,27 @@ def _silence_stdout() -> None:
         pass
 
 
+class _MujocoWarnings(logging.Filter):
+    """Drops MuJoCo's warnings, which dm_control's callback logs through absl: the walker counts
+    them and names them in its one-line error (``mjWARN_BADQACC``), so the CLI prints them once.
+    A record is MuJoCo's when it starts as one of ``mujoco.mju_warningText``'s texts (up to the
+    first number); mujoco is imported by then (only its callback logs these)."""
+
+    prefixes: tuple[str, ...] | None = None
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        if self.prefixes is None:
+            mujoco = sys.modules.get("mujoco")
+            if mujoco is None:
+                return True
+            texts = [mujoco.mju_warningText(i, 0) for i in range(int(mujoco.mjtWarning.mjNWARNING))]
+            self.prefixes = tuple(re.split(r"\d", t, maxsplit=1)[0] for t in texts)
+        return not record.getMessage().startswith(self.prefixes)
+
+
+_MUJOCO_WARNINGS = _MujocoWarnings()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run one ``quadgsl`` command; returns the exit status. A user error (QuadgslError, OSError,
     MemoryError) is one line ``quadgsl SUBCOMMAND: error: MESSAGE`` and status 2; a closed stdout
@@ -103,6 +126,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     reported on stderr when the command ends."""
     parser = build_parser()
     flush_deprecations(show=False)
+    logging.getLogger("absl").addFilter(_MUJOCO_WARNINGS)  # once: a Filter set holds it once
     try:
         args = parse_args(argv, parser)
     except SystemExit as exc:  # --help, --version or a usage error (already printed)

@@ -75,3 +75,19 @@ def test_trunk_speed_fault_names_the_speed_and_the_limit() -> None:
     )
     world.data.qvel[a] = float("nan")
     assert trunk_speed_fault(world) == ""  # NaN: the walker's finiteness check reports it
+
+
+def test_mujoco_warning_is_not_printed_beside_the_error(
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    """MuJoCo's own warning (dm_control logs it through absl) is named in the one error line,
+    so the CLI does not also print it as a ``WARNING:absl:`` line."""
+    monkeypatch.setenv(INITIAL_VELOCITY_ENV, "0,0,1e12")
+    with caplog.at_level("WARNING"):
+        rc = main(["walk", "--seconds", "1", "--no-progress"])
+    _, err = capsys.readouterr()
+    assert rc == 2 and "mjWARN_BADQ" in one_error_line(err, "walk")
+    assert not [r for r in caplog.records if "simulation is unstable" in r.getMessage()]
