@@ -57,6 +57,7 @@ __all__ = [
     "DEFAULT_CHECKPOINT",
     "POLICY_GRAMMAR",
     "POLICY_NAMES",
+    "SHIPPED_CHECKPOINTS",
     "BaselineBatchPolicy",
     "DQNBatchPolicy",
     "FunctionPolicy",
@@ -77,15 +78,25 @@ _PARAMS = BaselineParams()
 
 #: the shipped checkpoint every command uses for ``--policy dqn``.
 DEFAULT_CHECKPOINT = Path(__file__).resolve().parent / "checkpoints" / "dqn_default.pt"
+#: other shipped checkpoints, by the name ``dqn:NAME`` / ``dqn-blind:NAME`` accepts (a file or
+#: folder of that name in the working directory wins): the generalist of the scenario families
+#: (robot sensing, docs/search.md "Training a generalist") and its blind reference.
+SHIPPED_CHECKPOINTS = {
+    "generalist": DEFAULT_CHECKPOINT.with_name("dqn_generalist.pt"),
+    "generalist-blind": DEFAULT_CHECKPOINT.with_name("dqn_generalist_blind.pt"),
+}
 
 #: a fresh window policy per call (one per episode of the batched evaluation).
 PolicyFactory = Callable[[], Policy]
 
 
 def resolve_checkpoint(path: str | None) -> Path:
-    """The checkpoint file of a ``dqn:PATH`` argument (a run folder means its ``policy.pt``;
-    none means the shipped checkpoint); a missing file raises QuadgslError."""
+    """The checkpoint file of a ``dqn:PATH`` argument (a run folder means its ``policy.pt``; a
+    name of :data:`SHIPPED_CHECKPOINTS` that is no local path means that shipped file; none means
+    the shipped default); a missing file raises QuadgslError."""
     p = Path(path) if path else DEFAULT_CHECKPOINT
+    if path in SHIPPED_CHECKPOINTS and not p.exists():
+        p = SHIPPED_CHECKPOINTS[path]
     if p.is_dir():
         p = p / "policy.pt"
     if not p.exists():
