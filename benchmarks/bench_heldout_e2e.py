@@ -9,6 +9,8 @@ episode) and ``results.summary.json``.
     python benchmarks/bench_heldout_e2e.py --policy dqn --seeds 0 --workers 2 --json
     python benchmarks/bench_heldout_e2e.py --starts random:12 --out results/e2e/heldout_random12 \\
         --json
+    python benchmarks/bench_heldout_e2e.py --scenarios wide_test_00 wide_test_01 wide_test_02 \\
+        wide_test_03 --policy dqn:generalist --starts all,random:30 --out results/e2e/wide --json
 
 ``--starts random:N`` adds N random start cells per map (the evaluation's start distribution, the
 same cells for both modes), so the e2e/grid comparison is not limited to the four named starts.
@@ -53,6 +55,13 @@ def main(argv: list[str] | None = None) -> int:
         default=["dqn"],
         help="policy specs (default dqn: the shipped checkpoint)",
     )
+    ap.add_argument(
+        "--scenarios",
+        nargs="+",
+        default=list(SCENARIOS),
+        help="rugged maps (default the classic held-out test_00..03; the wide family's test "
+        "maps carry their own rough [terrain])",
+    )
     ap.add_argument("--seeds", default="0", help="seeds: 0-4, 0,3,7 or 2 (default 0)")
     ap.add_argument(
         "--starts",
@@ -73,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
         [
             "campaign",
             "--scenarios",
-            *SCENARIOS,
+            *args.scenarios,
             "--policy",
             *args.policy,
             "--starts",
