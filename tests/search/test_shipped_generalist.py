@@ -20,7 +20,7 @@ def test_names_resolve_to_the_shipped_files_and_a_local_path_wins(tmp_path, monk
         assert resolve_checkpoint(name) == path and path.exists()
     monkeypatch.chdir(tmp_path)
     (tmp_path / "generalist").mkdir()
-    with pytest.raises(QuadgslError, match="generalist/policy.pt does not exist"):
+    with pytest.raises(QuadgslError, match=r"generalist/policy\.pt does not exist"):
         resolve_checkpoint("generalist")
     os.rmdir(tmp_path / "generalist")
     assert resolve_checkpoint("generalist") == SHIPPED_CHECKPOINTS["generalist"]
