@@ -243,12 +243,12 @@ def _collect(run: _Run, cfg: DQNConfig, eps: float) -> None:
     # uniform among the free headings
     random_valid = (run.rng.random((B, 8)) + valid).argmax(axis=1)
     actions = np.where(explore, random_valid, greedy)
-    env = run.env
-    before = (env.map_id.copy(), env.tf.copy(), env.pos.copy())
+    env, shaping = run.env, run.shaping
+    before = (env.map_id.copy(), env.tf.copy(), env.pos.copy()) if shaping else None
     next_obs, reward, term, trunc, info = env.step(actions)
     assert next_obs is not None  # observe=True
-    if run.shaping is not None:
-        reward = reward + run.shaping.bonus(*before, actions, info["collision"], info["success"])
+    if shaping is not None and before is not None:
+        reward = reward + shaping.bonus(*before, actions, info["collision"], info["success"])
     run.buf.add(run.obs, actions, reward, term | trunc, valid)
     run.obs = next_obs
     if "done_idx" in info:

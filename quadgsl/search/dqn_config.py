@@ -71,18 +71,15 @@ class DQNConfig(DictRoundTrip):
     def __post_init__(self) -> None:
         if not (math.isfinite(self.shaping) and 0.0 <= self.shaping <= 1.0):
             raise QuadgslError(f"--shaping must be in [0, 1], got {self.shaping}")
-        gain = tuple(float(v) for v in self.conc_gain)
-        if len(gain) != 2 or not 0.01 <= gain[0] <= gain[1] <= 100.0:
-            raise QuadgslError(
-                f"--conc-gain must be LO HI with 0.01 ≤ LO ≤ HI ≤ 100, got {self.conc_gain}"
-            )
-        object.__setattr__(self, "conc_gain", gain)
-        noise = tuple(float(v) for v in self.noise_gain)
-        if len(noise) != 2 or not 0.1 <= noise[0] <= noise[1] <= 10.0:
-            raise QuadgslError(
-                f"--noise-gain must be LO HI with 0.1 ≤ LO ≤ HI ≤ 10, got {self.noise_gain}"
-            )
-        object.__setattr__(self, "noise_gain", noise)
+        for name, lo, hi in (("conc_gain", 0.01, 100.0), ("noise_gain", 0.1, 10.0)):
+            given = getattr(self, name)
+            pair = tuple(float(v) for v in given)
+            if len(pair) != 2 or not lo <= pair[0] <= pair[1] <= hi:
+                flag = "--" + name.replace("_", "-")
+                raise QuadgslError(
+                    f"{flag} must be LO HI with {lo:g} ≤ LO ≤ HI ≤ {hi:g}, got {given}"
+                )
+            object.__setattr__(self, name, pair)
 
     @property
     def randomizes_gain(self) -> bool:

@@ -37,13 +37,14 @@ def draw_gains(env: Any, idx: np.ndarray) -> None:
     """The per-episode factors of envs ``idx`` at an episode start, each log-uniform in its
     range when one is set (training only): the concentration gain (``env.gain_range``), then
     the sensor-noise gain (``env.sensors.noise_range``), both from ``env.rng``."""
-    if env.gain_range is not None:
-        lo, hi = np.log(env.gain_range)
-        env.conc_gain[idx] = np.exp(env.rng.uniform(lo, hi, size=idx.size))
     sensors = env.sensors
-    if sensors is not None and sensors.noise_range is not None:
-        lo, hi = np.log(sensors.noise_range)
-        sensors.noise_gain[idx] = np.exp(env.rng.uniform(lo, hi, size=idx.size))
+    draws = [(env.gain_range, env.conc_gain)]
+    if sensors is not None:
+        draws.append((sensors.noise_range, sensors.noise_gain))
+    for bounds, out in draws:
+        if bounds is not None:
+            lo, hi = np.log(bounds)
+            out[idx] = np.exp(env.rng.uniform(lo, hi, size=idx.size))
 
 
 def extra_state(env: Any) -> dict[str, np.ndarray]:

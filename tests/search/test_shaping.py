@@ -7,7 +7,7 @@ import torch
 from quadgsl import QuadgslError
 from quadgsl.search.dqn import DQNConfig, train
 from quadgsl.search.env import EnvConfig, GridEnv
-from quadgsl.search.maps import GridMaps
+from quadgsl.search.maps import HEADING_OFFSETS_RC, GridMaps
 from quadgsl.search.network import NetConfig
 from quadgsl.search.obs import ObsConfig
 from quadgsl.search.shaping import Shaping, goal_distance
@@ -34,8 +34,6 @@ def test_shaping_telescopes_along_any_path() -> None:
     sh = Shaping(occ, np.array([[4, 4]]), kappa=0.05, gamma=0.9)
     rng = np.random.default_rng(0)
     pos = np.array([[0, 0]])
-    from quadgsl.search.maps import HEADING_OFFSETS_RC
-
     total, disc, start = 0.0, 1.0, pos.copy()
     for _ in range(12):
         a = rng.integers(0, 8, size=1)
