@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -18,11 +19,14 @@ from quadgsl import QuadgslError
 from quadgsl.envs.render import GridRenderer, fallback_render_mode
 from quadgsl.search.env import EnvConfig
 from quadgsl.search.gym_env import GasSearchEnv
-from quadgsl.search.maps import GridMaps, load_maps
+from quadgsl.search.maps import GridMaps, cache_dir, load_maps
 from quadgsl.search.obs import OBS_DTYPES, ObsConfig
+from quadgsl.search.sensing import sensing_height
 
-#: the sensing models the environment accepts (the measurement is the field value at the cell).
-SENSING_MODELS = ("ideal",)
+#: the sensing models the environment accepts: ``ideal`` (the cell's field value at the source
+#: height) or ``robot`` (the e-nose height, the scenario's gas sensor with noise and dynamics and
+#: the anemometer with noise: ``quadgsl.search.sensing``, the DQN's training and evaluation mode).
+SENSING_MODELS = ("ideal", "robot")
 #: the keyword arguments of ``gym.make("quadgsl/GasSearchGrid-v0", ...)``.
 ENV_KWARGS = (
     "scenarios",
@@ -35,9 +39,14 @@ ENV_KWARGS = (
 )
 #: the default scenario: the first shipped training field.
 DEFAULT_SCENARIOS = ("train_00",)
-#: the resolvers of ``"prefix:argument"`` scenario specs (``synthetic:empty``, ``synthetic:boxes``);
-#: any other spec is a shipped name or a scenario/field file path (``load_maps``).
-SCENARIO_PREFIXES = ("synthetic",)
+#: the resolvers of ``"prefix:argument"`` scenario specs (``synthetic:empty``, ``synthetic:boxes``,
+#: ``family:NAME:SEED[:INDEX]``); any other spec is a shipped name or a scenario/field file path
+#: (``load_maps``).
+SCENARIO_PREFIXES = ("synthetic", "family")
+#: the largest seed of a ``family:`` spec (the CLI's seed range).
+MAX_SEED = 2**63 - 1
+#: the largest map index of a ``family:`` spec (one spec builds one field).
+MAX_FAMILY_INDEX = 999
 
 
 @dataclass(frozen=True)
@@ -50,11 +59,48 @@ class GridSetup:
     transforms: bool
 
 
-def resolve_scenarios(scenarios: str | GridMaps | Sequence[str | GridMaps]) -> list[GridMaps]:
-    """Grid maps of the ``scenarios`` kwarg: one spec or a sequence of specs.
+def family_scenario_file(spec: str) -> Path:
+    """The scenario TOML of a ``family:NAME:SEED[:INDEX]`` spec: map ``INDEX`` (default 0) of
+    ``quadgsl fields generate --family NAME --seed SEED``, named ``{prefix}_s{SEED}_{INDEX:02d}``
+    and written once into the cache (``cache_dir()/scenarios``); its field is built on first use
+    like any scenario's (minutes: a 20-30 m ``large`` map several)."""
+    from quadgsl.scenario import save_scenario
+    from quadgsl.scenario.family_registry import get_family
+
+    parts = spec.split(":")
+    if len(parts) not in (3, 4) or parts[0] != "family":
+        raise QuadgslError(f"scenarios: {spec!r} is not family:NAME:SEED[:INDEX]")
+    family = get_family(parts[1])
+    try:
+        seed = int(parts[2])
+        index = int(parts[3]) if len(parts) == 4 else 0
+    except ValueError:
+        raise QuadgslError(
+            f"scenarios: {spec!r}: SEED and INDEX of family:NAME:SEED[:INDEX] must be integers"
+        ) from None
+    if not 0 <= seed <= MAX_SEED:
+        raise QuadgslError(f"scenarios: {spec!r}: SEED must be in [0, 2**63-1], got {seed}")
+    if not 0 <= index <= MAX_FAMILY_INDEX:
+        raise QuadgslError(
+            f"scenarios: {spec!r}: INDEX must be in [0, {MAX_FAMILY_INDEX}], got {index}"
+        )
+    sc = family.generate(seed, index + 1, f"{family.prefix}_s{seed}")[index]
+    path = cache_dir() / "scenarios" / f"{sc.name}.toml"
+    if not path.exists():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        save_scenario(sc, path)
+    return path
+
+
+def resolve_scenarios(
+    scenarios: str | GridMaps | Sequence[str | GridMaps], z: float | None = None
+) -> list[GridMaps]:
+    """Grid maps of the ``scenarios`` kwarg: one spec or a sequence of specs, fields sampled at
+    height ``z`` m (None: the source height; a :class:`GridMaps` is taken as it is).
 
     A spec is a shipped scenario name (``train_00``), a scenario ``.toml`` or field ``.npz``
-    path, ``"synthetic:empty"`` / ``"synthetic:boxes"``, or a :class:`GridMaps`. Specs of the form
+    path, ``"synthetic:empty"`` / ``"synthetic:boxes"``, ``"family:NAME:SEED[:INDEX]"``
+    (:func:`family_scenario_file`), or a :class:`GridMaps`. Specs of the form
     ``"prefix:argument"`` are dispatched on the prefix (:data:`SCENARIO_PREFIXES`)."""
     items = [scenarios] if isinstance(scenarios, str | GridMaps) else list(scenarios)
     if not items:
@@ -73,8 +119,13 @@ def resolve_scenarios(scenarios: str | GridMaps | Sequence[str | GridMaps]) -> l
                 f"(allowed: {', '.join(p + ':' for p in SCENARIO_PREFIXES)})"
             )
         try:
-            out.append(load_maps(item))
+            if prefix == "family":
+                out.append(load_maps(str(family_scenario_file(item)), z=z))
+            else:
+                out.append(load_maps(item, z=z))
         except QuadgslError as exc:
+            if str(exc).startswith("scenarios: "):
+                raise
             raise QuadgslError(f"scenarios: {exc}") from None
     return out
 
@@ -87,7 +138,8 @@ def grid_setup(
     transforms: bool = True,
     window: int = ObsConfig().window,
 ) -> GridSetup:
-    """Check the environment kwargs and build the :class:`GridSetup`."""
+    """Check the environment kwargs and build the :class:`GridSetup` (the maps sampled at the
+    sensing mode's height: the e-nose for ``robot``)."""
     if sensing not in SENSING_MODELS:
         raise QuadgslError(f"sensing: {sensing!r} is not one of {SENSING_MODELS}")
     if obs_dtype not in OBS_DTYPES:
@@ -96,7 +148,8 @@ def grid_setup(
         raise QuadgslError(f"max_steps: must be ≥ 1, got {max_steps}")
     obs = ObsConfig(window=int(window), dtype=obs_dtype)
     cfg = replace(EnvConfig(), max_steps=int(max_steps), sensing=sensing)
-    return GridSetup(resolve_scenarios(scenarios), cfg, obs, bool(transforms))
+    maps = resolve_scenarios(scenarios, z=sensing_height(sensing))
+    return GridSetup(maps, cfg, obs, bool(transforms))
 
 
 def check_kwargs(unknown: dict[str, Any]) -> None:

@@ -10,7 +10,10 @@ Autoreset: ``AutoresetMode.NEXT_STEP`` (Gymnasium's default): the step after an 
 resets that environment instead of moving it, returning the new episode's first observation,
 reward 0 and ``terminated = truncated = False``. Sub-environment ``i`` has its own random
 generator, seeded with ``seed + i`` by ``reset(seed=seed)`` (as ``SyncVectorEnv`` seeds its
-environments), so it plays the same episodes as ``GasSearchGridEnv`` reset with ``seed + i``.
+environments), so it plays the same episodes as ``GasSearchGridEnv`` reset with ``seed + i``
+(map, transform, start, field time). With ``sensing="robot"`` the sensor noise of all envs comes
+from one generator of the batch (seeded from the reset's seeds), so the readings are not those
+of the single environment: same seeds, same run.
 """
 
 from __future__ import annotations
@@ -143,6 +146,11 @@ class GridVectorEnv(gym.vector.VectorEnv[np.ndarray, np.ndarray, np.ndarray]):
         for i in idx:
             if seeds[i] is not None:
                 self._rngs[i] = seeding.np_random(seeds[i])[0]
+        sensors = self.grid.sensors
+        given = [int(s) for s in (seeds[i] for i in idx) if s is not None]
+        if sensors is not None and given:
+            # robot sensing: the batch's sensor noise, one generator for all envs, from the seeds
+            sensors.rng = np.random.default_rng(given)
         self._start(idx)
         self._autoreset[idx] = False
         self._started = True

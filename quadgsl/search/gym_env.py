@@ -17,6 +17,11 @@ value. Action: heading ``k`` in ``0..7``, ``k = 0`` east, counter-clockwise in 4
 ``k`` moves the robot to window cell ``(N // 2, N // 2) + HEADING_OFFSETS_RC[k]``
 (``quadgsl.search.maps``). ``info`` carries ``success``, ``collision`` and ``action_mask`` (the
 headings that do not collide, also :meth:`GasSearchEnv.action_masks`, sb3-contrib's protocol).
+
+Sensing: with ``config.sensing == "ideal"`` the steps run on Python scalars (the fast path); with
+``"robot"`` every step is the B = 1 batch's ``GridEnv.step`` (the sensors of
+:mod:`quadgsl.search.sensing`: one implementation with training and evaluation; the batch's
+speed), its sensor noise seeded by ``reset(seed=...)`` through the episode generator.
 """
 
 from __future__ import annotations
@@ -39,7 +44,7 @@ from quadgsl.search.obs import (
     ObsConfig,
 )
 
-#: the single environment senses ideally (its scalar step reads the cell's field value).
+#: the default: ideal sensing (the scalar step reads the cell's field value).
 _ENV = EnvConfig(sensing="ideal")
 _OBS = ObsConfig()
 
@@ -88,11 +93,13 @@ class GasSearchEnv(gym.Env[np.ndarray, np.int64]):
                 f"render_mode: {render_mode!r} is not one of {self.metadata['render_modes']}"
             )
         cfg, oc = config, obs_config
-        if cfg.sensing != "ideal":
+        if not oc.plain:
             raise QuadgslError(
-                f"GasSearchEnv: sensing {cfg.sensing!r} is not supported (its scalar step senses "
-                "ideally); use quadgsl.search.env.GridEnv with num_envs=1 for robot sensing"
+                "GasSearchEnv: the observation is the plain five-channel window (no coarse or "
+                "blind ObsConfig)"
             )
+        #: robot sensing: steps go through the B = 1 batch (its sensors), not the scalar path.
+        self._robot = cfg.sensing == "robot"
         self.render_mode = render_mode
         self.observation_space = observation_space(oc)
         self.action_space = gym.spaces.Discrete(N_ACTIONS)
@@ -207,6 +214,8 @@ class GasSearchEnv(gym.Env[np.ndarray, np.int64]):
         a = int(action)
         if not 0 <= a < N_ACTIONS:
             raise QuadgslError(f"action {action!r} is not a heading index in 0..7")
+        if self._robot:
+            return self._batch_step(a)
         cfg = self._cfg
         collision = not self._free_list[self._y][self._x][a]
         success = False
@@ -234,6 +243,24 @@ class GasSearchEnv(gym.Env[np.ndarray, np.int64]):
         if self.render_mode == "human":
             self.render()
         return self._window(), float(reward), terminated, truncated, info
+
+    def _batch_step(self, a: int) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """One step of the B = 1 batch (robot sensing), the scalar state following it."""
+        g = self._grid
+        _, reward, term, trunc, binfo = g.step(np.array([a], dtype=np.int64), observe=False)
+        success, collision = bool(binfo["success"][0]), bool(binfo["collision"][0])
+        if not collision:
+            self._y, self._x = int(g.pos[0, 0]), int(g.pos[0, 1])
+            self._t, self._path = float(g.t[0]), float(g.path[0])
+            self._trail.append((self._y, self._x))
+        self._steps = int(g.steps[0])
+        r = float(reward[0])
+        self._ret += r
+        mask = self._occ_free[self._y, self._x].copy()
+        info = {"success": success, "collision": collision, "action_mask": mask}
+        if self.render_mode == "human":
+            self.render()
+        return self._window(), r, bool(term[0]), bool(trunc[0]), info
 
     def action_masks(self) -> np.ndarray:
         """``(8,)`` bool: the headings that do not collide from the current cell."""

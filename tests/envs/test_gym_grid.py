@@ -64,13 +64,13 @@ def test_single_env_plays_the_batched_env_episode_bit_for_bit(
     boxes: GridMaps, empty: GridMaps, dtype: str
 ) -> None:
     env = GasSearchGridEnv([boxes, empty], obs_dtype=dtype, max_steps=60, window=15)
-    # the Gymnasium grid env senses ideally (its sensing kwarg's only value)
+    # the Gymnasium grid env's default sensing is ideal
     cfg, oc = EnvConfig(max_steps=60, sensing="ideal"), ObsConfig(window=15, dtype=dtype)
     play_against_batched(env, [boxes, empty], cfg, oc, range(12))
 
 
 def test_single_env_with_scaled_channels_equals_the_batched_env(boxes: GridMaps) -> None:
-    cfg = EnvConfig(max_steps=80, speed=0.3, sensing="ideal")  # the single env senses ideally
+    cfg = EnvConfig(max_steps=80, speed=0.3, sensing="ideal")  # the scalar (ideal) path
     oc = ObsConfig(window=13, wind_scale=0.3, conc_scale=2.5, visit_cap=4)
     play_against_batched(GasSearchEnv([boxes], cfg, oc), [boxes], cfg, oc, range(6))
 
@@ -174,9 +174,9 @@ def test_bad_kwargs_give_one_clear_error(boxes: GridMaps) -> None:
         gym.make(GRID_ENV_ID, scenario="lab")
     with pytest.raises(QuadgslError, match="scenarios: unknown field 'nosuch'"):
         GasSearchGridEnv("nosuch")
-    with pytest.raises(QuadgslError, match=r"unknown spec prefix 'family'.*synthetic:"):
-        GasSearchGridEnv("family:offices")
-    with pytest.raises(QuadgslError, match=r"sensing: 'noisy' is not one of \('ideal',\)"):
+    with pytest.raises(QuadgslError, match=r"unknown spec prefix 'office'.*synthetic:.*family:"):
+        GasSearchGridEnv("office:offices")
+    with pytest.raises(QuadgslError, match=r"sensing: 'noisy' is not one of \('ideal', 'robot'\)"):
         GasSearchGridEnv(boxes, sensing="noisy")
     with pytest.raises(QuadgslError, match="obs_dtype"):
         GasSearchGridEnv(boxes, obs_dtype="uint8")
