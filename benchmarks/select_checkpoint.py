@@ -5,6 +5,9 @@ The validation maps are grouped by name without the trailing ``_NN`` (``wide_val
 ``wide_val_01`` → ``wide_val``), one group per family; each group is evaluated on its own and
 the score of a snapshot is the mean of the groups' success rates, so every family counts the same
 however many maps it has. Best = highest score, then fewest mean decisions (mean over groups).
+``--budget N`` scores success within N decisions instead (the episodes still run to the full
+budget: the success rate within it is reported beside): a selection for the short budgets the
+search benchmark's targets are set at.
 The maps are sampled at the height of the checkpoints' sensing mode (``robot``: the e-nose) and
 run with that mode. The chosen snapshot is then evaluated on the test suites separately
 (``quadgsl bench search``); the test maps never take part in the choice.
@@ -35,8 +38,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--trials", type=int, default=100, help="trials per validation scenario")
     ap.add_argument("--min-step", type=int, default=0, help="ignore snapshots before this step")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--budget",
+        type=int,
+        default=None,
+        help="score success within this many decisions (default: the episode budget, 450)",
+    )
     ap.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     args = ap.parse_args(argv)
+    if args.budget is not None and args.budget < 1:
+        raise SystemExit(f"select_checkpoint: --budget must be >= 1, got {args.budget}")
 
     from quadgsl import QuadgslError
     from quadgsl.search.evaluate import evaluate_policy, summarize
@@ -70,27 +81,36 @@ def main(argv: list[str] | None = None) -> int:
         pol = make_batch_policy(f"dqn:{path}")
         # one batched run over every map, summarised per group
         _, trials = evaluate_policy(pol, maps, args.trials, seed=args.seed, return_trials=True)
-        per = {
-            g: summarize(pol.name, [t for t in trials if group_of[t.scenario] == g]) for g in groups
-        }
+        per = {}
+        for g in groups:
+            ts = [t for t in trials if group_of[t.scenario] == g]
+            per[g] = summarize(pol.name, ts)
+            if args.budget is not None:
+                per[g]["success_within_budget"] = sum(
+                    t.success and t.steps <= args.budget for t in ts
+                ) / len(ts)
+        key = "success_rate" if args.budget is None else "success_within_budget"
+        keep = ("success_rate", "mean_steps", "overhead_rate_median")
+        if args.budget is not None:
+            keep += ("success_within_budget",)
         row = {
             "step": step,
             "checkpoint": str(path),
             "success_rate": round(sum(r["success_rate"] for r in per.values()) / len(per), 4),
             "mean_steps": round(sum(r["mean_steps"] for r in per.values()) / len(per), 2),
-            "groups": {
-                g: {k: r[k] for k in ("success_rate", "mean_steps", "overhead_rate_median")}
-                for g, r in per.items()
-            },
+            "groups": {g: {k: r[k] for k in keep} for g, r in per.items()},
         }
+        if args.budget is not None:
+            row["success_within_budget"] = round(sum(r[key] for r in per.values()) / len(per), 4)
         rows.append(row)
-        detail = "  ".join(f"{g} {r['success_rate']:.3f}" for g, r in per.items())
+        detail = "  ".join(f"{g} {r[key]:.3f}" for g, r in per.items())
+        within = "" if args.budget is None else f"  within {args.budget} {row[key]:.3f}"
         print(
-            f"{step:>8d}  success {row['success_rate']:.3f}  mean steps {row['mean_steps']:6.1f}"
-            f"  [{detail}]",
+            f"{step:>8d}  success {row['success_rate']:.3f}{within}  mean steps "
+            f"{row['mean_steps']:6.1f}  [{detail}]",
             flush=True,
         )
-    best = max(rows, key=lambda r: (r["success_rate"], -r["mean_steps"]))
+    best = max(rows, key=lambda r: (r[key], -r["mean_steps"]))
     print(f"best: step {best['step']} ({best['checkpoint']})")
     if args.json:
         print(
@@ -100,6 +120,7 @@ def main(argv: list[str] | None = None) -> int:
                     "validation": args.scenarios,
                     "sensing": sensing,
                     "trials": args.trials,
+                    "budget": args.budget,
                     "snapshots": rows,
                     "best": best,
                 }

@@ -157,3 +157,33 @@ def test_select_checkpoint_scores_each_validation_group(maps, tmp_path, capsys) 
     assert set(best["groups"]) == {"synthetic:empty", "synthetic:boxes"}
     rates = [g["success_rate"] for g in best["groups"].values()]
     assert best["success_rate"] == pytest.approx(sum(rates) / 2, abs=1e-4)
+
+
+@pytest.mark.slow
+def test_select_checkpoint_budget_scores_success_within_it(maps, tmp_path, capsys) -> None:
+    import importlib.util
+    import json
+    import shutil
+    from pathlib import Path
+
+    obs = ObsConfig(window=19)
+    cfg = DQNConfig(**{**TINY.to_dict(), "total_steps": 128, "learning_starts": 64})
+    train([maps], [], tmp_path, cfg, obs_cfg=obs, net_cfg=_net(obs), progress=False)
+    shutil.copy(tmp_path / "policy.pt", tmp_path / "policy_00000128.pt")
+    script = Path(__file__).resolve().parents[2] / "benchmarks" / "select_checkpoint.py"
+    spec = importlib.util.spec_from_file_location("select_checkpoint", script)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    argv = ["--run", str(tmp_path), "--scenarios", "synthetic:empty", "--trials", "6", "--json"]
+    outs = {}
+    for budget in (None, 1, 450):
+        extra = [] if budget is None else ["--budget", str(budget)]
+        assert mod.main([*argv, *extra]) == 0
+        outs[budget] = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["best"]
+    # the full budget scores what the default scores; one decision never reaches the source
+    assert outs[450]["success_within_budget"] == pytest.approx(outs[None]["success_rate"])
+    assert outs[1]["success_within_budget"] == 0.0
+    assert outs[1]["success_rate"] == outs[None]["success_rate"]  # same episodes
+    with pytest.raises(SystemExit, match="--budget must be >= 1"):
+        mod.main([*argv, "--budget", "0"])
