@@ -15,6 +15,9 @@ BENCH_POLICY_HELP = (
     "dqn[:CKPT] | dqn-blind[:CKPT] | dqn-zeroed[:CKPT] | coverage | onnx:PATH | sb3:PATH | "
     "python:MODULE:CALLABLE | gradient | surge-cast | surge-spiral | infotaxis | random"
 )
+#: the suite names ``--suite`` accepts besides a file: suites/*.toml and the built-in ones, for
+#: --help without importing numpy (tests/experiments/test_bench_search.py checks they agree).
+SUITE_NAMES = ("paper", "classic", "wide", "large", "gaden-like", "lab")
 #: the policies run by default (``quadgsl.experiments.bench_search.DEFAULT_POLICIES``).
 DEFAULT_POLICIES = ["dqn", "dqn-blind", "coverage", "infotaxis", "surge-cast", "gradient", "random"]
 
@@ -32,7 +35,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "intervals, paired comparisons and strata (docs/benchmark.md).",
     )
     grp = p.add_mutually_exclusive_group(required=True)
-    grp.add_argument("--suite", metavar="NAME|FILE.toml", help="classic | lab | a suite TOML file")
+    grp.add_argument(
+        "--suite", metavar="NAME|FILE.toml", help=f"{' | '.join(SUITE_NAMES)} | a suite TOML file"
+    )
     grp.add_argument(
         "--scenarios", nargs="+", metavar="NAME_OR_PATH", help="scenarios with random starts"
     )

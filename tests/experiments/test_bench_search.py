@@ -172,3 +172,11 @@ def test_bad_input_fails_before_any_work(
     assert main(["bench", "search", *extra, "--out", str(out)]) == 2
     assert message in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_cli_suite_names_match_the_committed_and_builtin_suites() -> None:
+    from quadgsl.cli.bench import SUITE_NAMES
+    from quadgsl.experiments.bench_search import BUILTIN_SUITES, SUITES
+
+    known = {p.stem for p in SUITES.glob("*.toml")} | set(BUILTIN_SUITES)
+    assert set(SUITE_NAMES) == known and len(SUITE_NAMES) == len(known)
