@@ -6,6 +6,9 @@
 #   benchmarks/train_generalist.sh [OUT]             the full recipe (default OUT=runs/generalist)
 #   PILOT=1 benchmarks/train_generalist.sh runs/pilot   the small pilot (6.9 min after its field
 #                                                       builds on 2 cores at load 1-2)
+# Knobs (environment): FAMILIES, POOL, STEPS, COARSE, SHAPING, TRIALS, POOL_DURATION, BLIND=0
+# (no blind run), TRAIN_FLAGS="--noise-gain 0.5 2" (extra train flags, both runs), SELECT_BUDGET=150
+# (select on success within 150 decisions), SUITES="wide large" (the test suites benched).
 #
 # Expected costs on 2 cores (measured pieces in docs/search.md, "Training a generalist"):
 #   fields: a 15 m map (classic, wide, gaden-like) 15-80 s per build under load 5-6, two at a
@@ -33,6 +36,8 @@ else
 fi
 # potential-based reward shaping (training only, quadgsl.search.shaping), the same for both runs
 SHAPING=${SHAPING:-0.02}
+# extra train flags for both runs, e.g. TRAIN_FLAGS="--noise-gain 0.5 2"
+read -ra EXTRA <<< "${TRAIN_FLAGS:-}"
 VAL="$OUT/val"
 mkdir -p "$VAL"
 
@@ -50,21 +55,26 @@ done
 $Q train --families "$FAMILIES" --pool "$POOL" --pool-seed 2000 "${DURATION_FLAG[@]}" \
   --coarse "$COARSE" --conc-gain 0.3 3 --shaping "$SHAPING" --sensing robot --steps "$STEPS" \
   --eval-every "$EVAL_EVERY" --checkpoint-every "$EVAL_EVERY" --eval-trials "$TRIALS" \
-  --eval-scenarios "$VAL"/*.toml --out "$OUT/sighted" --json | tail -1 > "$OUT/sighted.json"
+  --eval-scenarios "$VAL"/*.toml --out "$OUT/sighted" "${EXTRA[@]}" --json | tail -1 \
+  > "$OUT/sighted.json"
 
 # 3. the dqn-blind reference: the same recipe without the concentration and wind channels
 if [[ "${BLIND:-1}" == 1 ]]; then
   $Q train --families "$FAMILIES" --pool "$POOL" --pool-seed 2000 "${DURATION_FLAG[@]}" \
     --coarse "$COARSE" --blind --shaping "$SHAPING" --sensing robot --steps "$STEPS" \
     --eval-every "$EVAL_EVERY" --checkpoint-every "$EVAL_EVERY" --eval-trials "$TRIALS" \
-    --eval-scenarios "$VAL"/*.toml --out "$OUT/blind" --json | tail -1 > "$OUT/blind.json"
+    --eval-scenarios "$VAL"/*.toml --out "$OUT/blind" "${EXTRA[@]}" --json | tail -1 \
+    > "$OUT/blind.json"
 fi
 
-# 4. model selection on the validation maps, per family (test maps never used)
+# 4. model selection on the validation maps, per family (test maps never used); SELECT_BUDGET=N
+#    scores success within N decisions (select_checkpoint.py --budget)
+BUDGET_FLAG=()
+[[ -n "${SELECT_BUDGET:-}" ]] && BUDGET_FLAG=(--budget "$SELECT_BUDGET")
 for run in sighted blind; do
   [[ -d "$OUT/$run" ]] || continue
   nice -n 19 python benchmarks/select_checkpoint.py --run "$OUT/$run" --scenarios "$VAL"/*.toml \
-    --trials "$TRIALS" --json | tail -1 > "$OUT/select_$run.json"
+    --trials "$TRIALS" "${BUDGET_FLAG[@]}" --json | tail -1 > "$OUT/select_$run.json"
 done
 BEST=$(python -c "import json,sys;print(json.load(open(sys.argv[1]))['best']['checkpoint'])" \
   "$OUT/select_sighted.json")
