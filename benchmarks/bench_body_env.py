@@ -20,14 +20,15 @@ the speed-up below the number of processes whatever the env costs. ``env_autores
 ``vector`` alternate over ``--rounds`` rounds (each round both, on every start), so both halves
 of a round see the same machine load; the median round is reported with every round's ratio, and
 ``--ceiling S`` also measures ``bench_parallel_walk.py``'s two-walk scaling (walks of S simulated
-seconds: the machine's two-process ceiling) in each round. ``vector_policy_share``: the part of
-the vector run's wall time the parent spends in the policy. The policy's torch runs on one thread
+seconds: the machine's two-process ceiling) in each round. ``--pin`` pins the vector's workers
+one per CPU (``quadgsl.envs.body_vector``). ``vector_policy_share``: the part of the vector
+run's wall time the parent spends in the policy. The policy's torch runs on one thread
 in all figures, so its idle threads do not spin against the workers. The single-process figures
 are also given per CPU second of the process (``*_cpu``: less sensitive to other processes on a
 shared machine). The load average is printed with the figures.
 
     nice -n 5 python benchmarks/bench_body_env.py [--scenario lab] [--starts exp1 exp2]
-        [--decisions 30] [--procs 2] [--seed 0] [--rounds 3] [--ceiling 60] [--json]
+        [--decisions 30] [--procs 2] [--seed 0] [--rounds 3] [--ceiling 60] [--pin] [--json]
 """
 
 from __future__ import annotations
@@ -134,6 +135,7 @@ def _scaling(
     agent: Any,
     rounds: int,
     ceiling_s: float = 0.0,
+    pin: bool = False,
 ) -> dict[str, Any]:
     """``rounds`` interleaved rounds, each one env then ``procs`` sub-envs on every start (the
     same load for both halves of a round); per round the real-time factors and their ratio, and
@@ -142,6 +144,7 @@ def _scaling(
     import gymnasium as gym
 
     from quadgsl.envs.body import GasSearchBodyEnv
+    from quadgsl.envs.body_vector import body_vector_env
 
     singles, vectors = [], []
     pool = _ceiling_pool() if ceiling_s > 0 else None
@@ -153,7 +156,12 @@ def _scaling(
             max_steps=decisions,
             **agent.env_options(),
         )
-        env, envs = fn(), gym.vector.AsyncVectorEnv([fn] * procs)
+        envs = (
+            body_vector_env(procs, pin_cpus=True, **fn.keywords)
+            if pin
+            else gym.vector.AsyncVectorEnv([fn] * procs)
+        )
+        env = fn()
         env.reset(seed=seed)
         envs.reset(seed=[seed] * procs)  # the sub-processes' JIT warm-up: not timed
         singles.append(env)
@@ -236,6 +244,11 @@ def main(argv: list[str] | None = None) -> int:
         help="also measure the two-process ceiling in each round: bench_parallel_walk.py's "
         "walks of SECONDS simulated seconds (default 0: not measured)",
     )
+    ap.add_argument(
+        "--pin",
+        action="store_true",
+        help="vector workers pinned one per CPU (quadgsl.envs.body_vector.body_vector_env)",
+    )
     ap.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     args = ap.parse_args(argv)
 
@@ -261,6 +274,7 @@ def main(argv: list[str] | None = None) -> int:
         agent,
         args.rounds,
         args.ceiling,
+        args.pin,
     )
     out = {
         "scenario": args.scenario,
@@ -268,6 +282,7 @@ def main(argv: list[str] | None = None) -> int:
         "decisions": args.decisions,
         "procs": args.procs,
         "rounds": args.rounds,
+        "pin": args.pin,
         "run_mission_rtf": round(mission_rtf, 2),
         "env_rtf": round(env_rtf, 2),
         "env_autoreset_rtf": round(scaling["env_autoreset_rtf"], 2),
