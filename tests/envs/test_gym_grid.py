@@ -17,17 +17,6 @@ from quadgsl.search.env import EnvConfig, GridEnv
 from quadgsl.search.gym_env import GasSearchEnv
 from quadgsl.search.maps import HEADING_OFFSETS_RC, GridMaps
 from quadgsl.search.obs import CH_OBSTACLE, ObsConfig
-from quadgsl.search.synthetic import synthetic_field
-
-
-@pytest.fixture(scope="module")
-def boxes() -> GridMaps:
-    return GridMaps.from_field(synthetic_field("boxes", wind=(0.3, 0.1)))
-
-
-@pytest.fixture(scope="module")
-def empty() -> GridMaps:
-    return GridMaps.from_field(synthetic_field("empty", wind=(-0.2, 0.25)))
 
 
 def play_against_batched(

@@ -18,19 +18,8 @@ from quadgsl.scenario.family_registry import get_family
 from quadgsl.search.env import EnvConfig
 from quadgsl.search.maps import GridMaps
 from quadgsl.search.obs import CH_CONC, ObsConfig
-from quadgsl.search.synthetic import synthetic_field
 
 from .test_gym_grid import play_against_batched
-
-
-@pytest.fixture(scope="module")
-def boxes() -> GridMaps:
-    return GridMaps.from_field(synthetic_field("boxes", wind=(0.3, 0.1)))
-
-
-@pytest.fixture(scope="module")
-def empty() -> GridMaps:
-    return GridMaps.from_field(synthetic_field("empty", wind=(-0.2, 0.25)))
 
 
 @pytest.mark.parametrize("dtype", ["float16", "float32"])

@@ -134,10 +134,10 @@ def test_train_bad_pool_input_is_one_line_and_exit_2(capsys, tmp_path, extra, wo
     assert not (out / "pool").exists() or not any((out / "pool").iterdir())
 
 
-@pytest.mark.slow
-def test_select_checkpoint_scores_each_validation_group(maps, tmp_path, capsys) -> None:
+def _select_run(maps, tmp_path):
+    """A tiny trained run with one ``policy_STEPS.pt`` snapshot and the loaded
+    ``benchmarks/select_checkpoint.py`` module."""
     import importlib.util
-    import json
     import shutil
     from pathlib import Path
 
@@ -150,6 +150,14 @@ def test_select_checkpoint_scores_each_validation_group(maps, tmp_path, capsys) 
     assert spec is not None and spec.loader is not None
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.slow
+def test_select_checkpoint_scores_each_validation_group(maps, tmp_path, capsys) -> None:
+    import json
+
+    mod = _select_run(maps, tmp_path)
     argv = ["--run", str(tmp_path), "--scenarios", "synthetic:empty", "synthetic:boxes"]
     assert mod.main([*argv, "--trials", "3", "--json"]) == 0
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
@@ -161,20 +169,9 @@ def test_select_checkpoint_scores_each_validation_group(maps, tmp_path, capsys) 
 
 @pytest.mark.slow
 def test_select_checkpoint_budget_scores_success_within_it(maps, tmp_path, capsys) -> None:
-    import importlib.util
     import json
-    import shutil
-    from pathlib import Path
 
-    obs = ObsConfig(window=19)
-    cfg = DQNConfig(**{**TINY.to_dict(), "total_steps": 128, "learning_starts": 64})
-    train([maps], [], tmp_path, cfg, obs_cfg=obs, net_cfg=_net(obs), progress=False)
-    shutil.copy(tmp_path / "policy.pt", tmp_path / "policy_00000128.pt")
-    script = Path(__file__).resolve().parents[2] / "benchmarks" / "select_checkpoint.py"
-    spec = importlib.util.spec_from_file_location("select_checkpoint", script)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
+    mod = _select_run(maps, tmp_path)
     argv = ["--run", str(tmp_path), "--scenarios", "synthetic:empty", "--trials", "6", "--json"]
     outs = {}
     for budget in (None, 1, 450):
