@@ -30,6 +30,7 @@ class Args:
     """Hyperparameters (command-line flags of the same names, ``_`` → ``-``)."""
 
     scenarios: str = "train_00"  #: comma-separated scenario specs
+    sensing: str = "ideal"  #: ideal | robot (the e-nose's sensors, noise and dynamics)
     num_envs: int = 64  #: vectorised environments
     total_timesteps: int = 200_000  #: environment steps over all envs
     max_steps: int = 450  #: episode step limit
@@ -147,6 +148,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
         num_envs=args.num_envs,
         vectorization_mode="vector_entry_point",
         scenarios=args.scenarios.split(","),
+        sensing=args.sensing,
         max_steps=args.max_steps,
         window=args.window,
     )

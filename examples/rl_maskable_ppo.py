@@ -81,13 +81,16 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     ap.add_argument("--scenarios", nargs="+", default=["train_00"])
     ap.add_argument("--timesteps", type=int, default=100_000)
     ap.add_argument("--envs", type=int, default=8, help="environment copies (DummyVecEnv)")
+    ap.add_argument("--sensing", default="ideal", help="ideal | robot (e-nose sensors, noise)")
     ap.add_argument("--max-steps", type=int, default=450)
     ap.add_argument("--window", type=int, default=31)
     ap.add_argument("--cnn", action="store_true", help="CnnPolicy with the GridCNN extractor")
     ap.add_argument("--eval-episodes", type=int, default=20)
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args(argv)
-    env_kwargs = dict(scenarios=args.scenarios, max_steps=args.max_steps, window=args.window)
+    env_kwargs = dict(
+        scenarios=args.scenarios, sensing=args.sensing, max_steps=args.max_steps, window=args.window
+    )
     model = make_model(env_kwargs, args.envs, args.cnn, args.seed)
     model.learn(total_timesteps=args.timesteps)
     rate = evaluate(model, env_kwargs, args.eval_episodes, seed=10_000 + args.seed)

@@ -45,11 +45,14 @@ def test_maskable_ppo_example_learns_a_little(one_thread: None, cnn: bool) -> No
 
 
 @pytest.mark.slow
-def test_cleanrl_dqn_example_runs_on_the_vector_env(one_thread: None) -> None:
+@pytest.mark.parametrize("sensing", ["ideal", "robot"])
+def test_cleanrl_dqn_example_runs_on_the_vector_env(one_thread: None, sensing: str) -> None:
     mod = load("rl_cleanrl_dqn")
     out = mod.main(
         [
             *TINY_ENV,
+            "--sensing",
+            sensing,
             "--num-envs",
             "8",
             "--total-timesteps",
