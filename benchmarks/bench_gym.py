@@ -1,7 +1,9 @@
 """Gymnasium-interface throughput, one run: the vector env (``GridVectorEnv``) with float16 and
 float32 windows, the raw batched ``GridEnv.step`` with windows (the same-run reference), and the
 single environment (``GasSearchGridEnv`` directly, through ``gym.make``'s wrappers, and the B = 1
-batched env stepped the way a batch-machinery wrapper would), with the 1-min load average.
+batched env stepped the way a batch-machinery wrapper would), with the 1-min load average; the
+vector and single env with ``sensing="robot"`` too (float32; the single robot env steps the
+B = 1 batch).
 
     nice -n 5 python benchmarks/bench_gym.py --scenario empty15 --envs 1024 --steps 200
 
@@ -96,6 +98,17 @@ def main() -> None:
         )
         raw.reset()
         modes[f"gridenv_{dt}"] = (raw.step, free_actions(raw.valid_actions(), rng))
+    # robot sensing (maps at the e-nose height, the sensors): the vector env and its raw batch
+    from quadgsl.search.env import EnvConfig
+    from quadgsl.search.sensing import enose_height
+
+    maps_z = load_maps(args.scenario, z=enose_height())
+    vec = quadgsl.envs.GridVectorEnv(args.envs, scenarios=[maps_z], sensing="robot")
+    _, info = vec.reset(seed=args.seed)
+    modes["vector_float32_robot"] = (vec.step, free_actions(info["action_mask"], rng))
+    raw = GridEnv([maps_z], args.envs, np.random.default_rng(args.seed), EnvConfig(sensing="robot"))
+    raw.reset()
+    modes["gridenv_float32_robot"] = (raw.step, free_actions(raw.valid_actions(), rng))
     best = dict.fromkeys(modes, 0.0)
     load0 = os.getloadavg()[0]
     for _ in range(args.repeats):
@@ -103,13 +116,14 @@ def main() -> None:
             best[key] = max(best[key], time_batched(step, acts, args.steps))
     res: dict[str, object] = {"scenario": maps.name, "envs": args.envs, "steps": args.steps}
     res.update({f"{k}_steps_per_s": v for k, v in best.items()})
-    for dt in ("float16", "float32"):
+    for dt in ("float16", "float32", "float32_robot"):
         res[f"ratio_vector_to_gridenv_{dt}"] = best[f"vector_{dt}"] / best[f"gridenv_{dt}"]
     n = args.single_steps
     single = {
         "single_float32": quadgsl.envs.GasSearchGridEnv([maps], obs_dtype="float32"),
         "single_float16": quadgsl.envs.GasSearchGridEnv([maps], obs_dtype="float16"),
         "single_gym_make_float32": gym.make(quadgsl.envs.GRID_ENV_ID, scenarios=[maps]),
+        "single_float32_robot": quadgsl.envs.GasSearchGridEnv([maps_z], sensing="robot"),
     }
     sbest = {
         k: max(time_single(e, n, args.seed) for _ in range(args.repeats)) for k, e in single.items()
