@@ -103,12 +103,21 @@ def main() -> None:
     from quadgsl.search.sensing import enose_height
 
     maps_z = load_maps(args.scenario, z=enose_height())
-    vec = quadgsl.envs.GridVectorEnv(args.envs, scenarios=[maps_z], sensing="robot")
-    _, info = vec.reset(seed=args.seed)
-    modes["vector_float32_robot"] = (vec.step, free_actions(info["action_mask"], rng))
-    raw = GridEnv([maps_z], args.envs, np.random.default_rng(args.seed), EnvConfig(sensing="robot"))
-    raw.reset()
-    modes["gridenv_float32_robot"] = (raw.step, free_actions(raw.valid_actions(), rng))
+    for dt in ("float16", "float32"):
+        vec = quadgsl.envs.GridVectorEnv(
+            args.envs, scenarios=[maps_z], sensing="robot", obs_dtype=dt
+        )
+        _, info = vec.reset(seed=args.seed)
+        modes[f"vector_{dt}_robot"] = (vec.step, free_actions(info["action_mask"], rng))
+        raw = GridEnv(
+            [maps_z],
+            args.envs,
+            np.random.default_rng(args.seed),
+            EnvConfig(sensing="robot"),
+            ObsConfig(dtype=dt),
+        )
+        raw.reset()
+        modes[f"gridenv_{dt}_robot"] = (raw.step, free_actions(raw.valid_actions(), rng))
     best = dict.fromkeys(modes, 0.0)
     load0 = os.getloadavg()[0]
     for _ in range(args.repeats):
@@ -116,7 +125,7 @@ def main() -> None:
             best[key] = max(best[key], time_batched(step, acts, args.steps))
     res: dict[str, object] = {"scenario": maps.name, "envs": args.envs, "steps": args.steps}
     res.update({f"{k}_steps_per_s": v for k, v in best.items()})
-    for dt in ("float16", "float32", "float32_robot"):
+    for dt in ("float16", "float32", "float16_robot", "float32_robot"):
         res[f"ratio_vector_to_gridenv_{dt}"] = best[f"vector_{dt}"] / best[f"gridenv_{dt}"]
     n = args.single_steps
     single = {
