@@ -84,6 +84,9 @@ DEFAULT_CHECKPOINT = Path(__file__).resolve().parent / "checkpoints" / "dqn_defa
 SHIPPED_CHECKPOINTS = {
     "generalist": DEFAULT_CHECKPOINT.with_name("dqn_generalist.pt"),
     "generalist-blind": DEFAULT_CHECKPOINT.with_name("dqn_generalist_blind.pt"),
+    # the same runs' snapshots chosen on success within 450 decisions (the first shipped pair)
+    "generalist-450": DEFAULT_CHECKPOINT.with_name("dqn_generalist_450.pt"),
+    "generalist-blind-450": DEFAULT_CHECKPOINT.with_name("dqn_generalist_blind_450.pt"),
 }
 
 #: a fresh window policy per call (one per episode of the batched evaluation).

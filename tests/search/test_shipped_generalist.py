@@ -27,7 +27,13 @@ def test_names_resolve_to_the_shipped_files_and_a_local_path_wins(tmp_path, monk
 
 
 def test_the_generalists_are_robot_sensing_coarse_and_record_their_recipe() -> None:
-    for name, blind in (("generalist", False), ("generalist-blind", True)):
+    named = (
+        ("generalist", False),
+        ("generalist-blind", True),
+        ("generalist-450", False),
+        ("generalist-blind-450", True),
+    )
+    for name, blind in named:
         _, obs, env, _ = load_policy_checkpoint(SHIPPED_CHECKPOINTS[name])
         assert env.sensing == "robot" and obs.coarse == 4 and obs.blind == blind
         ck = torch.load(SHIPPED_CHECKPOINTS[name], weights_only=True)
@@ -47,3 +53,20 @@ def test_the_generalist_decides_on_a_robot_sensing_grid() -> None:
     pol.reset(env, np.arange(4))
     a = np.asarray(pol.act(env, obs))
     assert a.shape == (4,) and env.valid_actions()[np.arange(4), a].all()
+
+
+def test_the_shipped_pairs_are_selected_on_their_budget() -> None:
+    """``generalist``/``generalist-blind``: the snapshot with the best validation success within
+    150 decisions; the ``-450`` pair: within 450 (the episode budget), from the same runs."""
+    for name, budget in (("generalist", 150), ("generalist-blind", 150)):
+        meta = json.loads(torch.load(SHIPPED_CHECKPOINTS[name], weights_only=True)["meta"])
+        assert meta["selection"]["budget"] == budget
+        assert 0 < meta["selection"]["success_within_budget"] <= meta["selection"]["success_rate"]
+    for name in ("generalist-450", "generalist-blind-450"):
+        meta = json.loads(torch.load(SHIPPED_CHECKPOINTS[name], weights_only=True)["meta"])
+        assert "budget" not in meta["selection"]
+    pairs = (("generalist", "generalist-450"), ("generalist-blind", "generalist-blind-450"))
+    for a, b in pairs:
+        ma = json.loads(torch.load(SHIPPED_CHECKPOINTS[a], weights_only=True)["meta"])
+        mb = json.loads(torch.load(SHIPPED_CHECKPOINTS[b], weights_only=True)["meta"])
+        assert ma["recipe"] == mb["recipe"]  # one run, two snapshots
