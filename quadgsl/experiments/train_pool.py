@@ -25,6 +25,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from quadgsl import QuadgslError
+from quadgsl.experiments.executor import _limit_threads, _single_thread_env
 from quadgsl.scenario import save_scenario
 from quadgsl.scenario.family_registry import FAMILIES, get_family
 from quadgsl.search.maps import GridMaps, load_maps
@@ -111,6 +112,15 @@ def _build_one(path: str, dilate: float, z: float | None) -> tuple[str, float]:
     return path, time.perf_counter() - t0
 
 
+def pool_executor(workers: int) -> ProcessPoolExecutor:
+    """The field builders' process pool: fresh (spawned) interpreters, no torch state forked, one
+    thread per numeric library in each (two builders on two cores would otherwise run four busy
+    threads: each build's BLAS helper thread spins against the other's main thread). Submit the
+    first tasks inside ``executor._single_thread_env()`` so the workers start with it."""
+    ctx = multiprocessing.get_context("spawn")
+    return ProcessPoolExecutor(workers, mp_context=ctx, initializer=_limit_threads)
+
+
 def build_pool(
     paths: list[Path],
     dilate: float = 0.0,
@@ -124,9 +134,9 @@ def build_pool(
     seconds: dict[str, float] = {}
     todo = [str(p) for p in paths]
     if workers > 1 and len(todo) > 1:
-        ctx = multiprocessing.get_context("spawn")  # fresh interpreters: no torch state forked
-        with ProcessPoolExecutor(min(workers, len(todo)), mp_context=ctx) as ex:
-            futs = [ex.submit(_build_one, p, dilate, z) for p in todo]
+        with pool_executor(min(workers, len(todo))) as ex:
+            with _single_thread_env():  # the workers start with one thread per library
+                futs = [ex.submit(_build_one, p, dilate, z) for p in todo]
             bar = tqdm(total=len(futs), desc="pool fields", unit="map", disable=not progress)
             for fut in as_completed(futs):
                 path, s = fut.result()

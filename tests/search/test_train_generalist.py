@@ -184,3 +184,19 @@ def test_select_checkpoint_budget_scores_success_within_it(maps, tmp_path, capsy
     assert outs[1]["success_rate"] == outs[None]["success_rate"]  # same episodes
     with pytest.raises(SystemExit, match="--budget must be >= 1"):
         mod.main([*argv, "--budget", "0"])
+
+
+@pytest.mark.slow
+def test_pool_builders_run_one_thread_per_numeric_library() -> None:
+    import os
+
+    from quadgsl.experiments.executor import THREAD_ENV_VARS, _single_thread_env
+    from quadgsl.experiments.train_pool import pool_executor
+
+    before = {name: os.environ.get(name) for name in THREAD_ENV_VARS}
+    with pool_executor(2) as ex:
+        with _single_thread_env():
+            futs = [ex.submit(os.getenv, name) for name in THREAD_ENV_VARS]
+        assert [f.result() for f in futs] == ["1"] * len(THREAD_ENV_VARS)
+    # the caller's environment is left as it was
+    assert {name: os.environ.get(name) for name in THREAD_ENV_VARS} == before
