@@ -2,8 +2,8 @@
 float32 windows, the raw batched ``GridEnv.step`` with windows (the same-run reference), and the
 single environment (``GasSearchGridEnv`` directly, through ``gym.make``'s wrappers, and the B = 1
 batched env stepped the way a batch-machinery wrapper would), with the 1-min load average; the
-vector and single env with ``sensing="robot"`` too (float32; the single robot env steps the
-B = 1 batch).
+vector env and the raw batch with ``sensing="robot"`` too (float16 and float32), and the single
+env with it (float32; it steps the B = 1 batch).
 
     nice -n 5 python benchmarks/bench_gym.py --scenario empty15 --envs 1024 --steps 200
 

@@ -76,6 +76,10 @@ def main(argv: list[str] | None = None) -> int:
     except QuadgslError as exc:
         raise SystemExit(f"select_checkpoint: {exc}") from None
     groups = sorted(set(group_of.values()))
+    key = "success_rate" if args.budget is None else "success_within_budget"
+    keep = ("success_rate", "mean_steps", "overhead_rate_median")
+    if args.budget is not None:
+        keep += ("success_within_budget",)
     rows = []
     for step, path in snaps:
         pol = make_batch_policy(f"dqn:{path}")
@@ -89,10 +93,6 @@ def main(argv: list[str] | None = None) -> int:
                 per[g]["success_within_budget"] = sum(
                     t.success and t.steps <= args.budget for t in ts
                 ) / len(ts)
-        key = "success_rate" if args.budget is None else "success_within_budget"
-        keep = ("success_rate", "mean_steps", "overhead_rate_median")
-        if args.budget is not None:
-            keep += ("success_within_budget",)
         row = {
             "step": step,
             "checkpoint": str(path),

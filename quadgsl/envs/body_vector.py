@@ -22,19 +22,13 @@ import gymnasium as gym
 from quadgsl import QuadgslError
 
 
-def _pinned_env(cpu: int, parent: int, options: dict[str, Any]) -> gym.Env[Any, Any]:
-    """A body env in a worker restricted to ``cpu``. ``AsyncVectorEnv`` also calls the first
-    factory in the parent (pid ``parent``) for the spaces: the parent is never pinned."""
+def _make_env(cpu: int | None, parent: int, options: dict[str, Any]) -> gym.Env[Any, Any]:
+    """A body env, its worker restricted to ``cpu`` (None: not pinned). ``AsyncVectorEnv`` also
+    calls the first factory in the parent (pid ``parent``) for the spaces: never pinned."""
     from quadgsl.envs.body import GasSearchBodyEnv
 
-    if os.getpid() != parent:
+    if cpu is not None and os.getpid() != parent:
         os.sched_setaffinity(0, {cpu})
-    return GasSearchBodyEnv(**options)
-
-
-def _plain_env(options: dict[str, Any]) -> gym.Env[Any, Any]:
-    from quadgsl.envs.body import GasSearchBodyEnv
-
     return GasSearchBodyEnv(**options)
 
 
@@ -62,12 +56,9 @@ def body_vector_env(
             f"{', '.join(OPTIONS)}"
         )
     n = int(num_envs)
-    if pin_cpus:
-        me = os.getpid()
-        fns = [partial(_pinned_env, cpu, me, dict(options)) for cpu in worker_cpus(n)]
-    else:
-        fns = [partial(_plain_env, dict(options))] * n
-    return gym.vector.AsyncVectorEnv(fns)
+    cpus: list[int | None] = list(worker_cpus(n)) if pin_cpus else [None] * n
+    me = os.getpid()
+    return gym.vector.AsyncVectorEnv([partial(_make_env, c, me, dict(options)) for c in cpus])
 
 
 __all__ = ["body_vector_env", "worker_cpus"]

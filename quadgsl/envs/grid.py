@@ -21,6 +21,7 @@ from quadgsl.search.env import EnvConfig
 from quadgsl.search.gym_env import GasSearchEnv
 from quadgsl.search.maps import GridMaps, cache_dir, load_maps
 from quadgsl.search.obs import OBS_DTYPES, ObsConfig
+from quadgsl.search.run_folder import MAX_SEED
 from quadgsl.search.sensing import sensing_height
 
 #: the sensing models the environment accepts: ``ideal`` (the cell's field value at the source
@@ -43,8 +44,6 @@ DEFAULT_SCENARIOS = ("train_00",)
 #: ``family:NAME:SEED[:INDEX]``); any other spec is a shipped name or a scenario/field file path
 #: (``load_maps``).
 SCENARIO_PREFIXES = ("synthetic", "family")
-#: the largest seed of a ``family:`` spec (the CLI's seed range).
-MAX_SEED = 2**63 - 1
 #: the largest map index of a ``family:`` spec (one spec builds one field).
 MAX_FAMILY_INDEX = 999
 
@@ -69,21 +68,19 @@ def family_scenario_file(spec: str) -> Path:
 
     parts = spec.split(":")
     if len(parts) not in (3, 4) or parts[0] != "family":
-        raise QuadgslError(f"scenarios: {spec!r} is not family:NAME:SEED[:INDEX]")
+        raise QuadgslError(f"{spec!r} is not family:NAME:SEED[:INDEX]")
     family = get_family(parts[1])
     try:
         seed = int(parts[2])
         index = int(parts[3]) if len(parts) == 4 else 0
     except ValueError:
         raise QuadgslError(
-            f"scenarios: {spec!r}: SEED and INDEX of family:NAME:SEED[:INDEX] must be integers"
+            f"{spec!r}: SEED and INDEX of family:NAME:SEED[:INDEX] must be integers"
         ) from None
     if not 0 <= seed <= MAX_SEED:
-        raise QuadgslError(f"scenarios: {spec!r}: SEED must be in [0, 2**63-1], got {seed}")
+        raise QuadgslError(f"{spec!r}: SEED must be in [0, 2**63-1], got {seed}")
     if not 0 <= index <= MAX_FAMILY_INDEX:
-        raise QuadgslError(
-            f"scenarios: {spec!r}: INDEX must be in [0, {MAX_FAMILY_INDEX}], got {index}"
-        )
+        raise QuadgslError(f"{spec!r}: INDEX must be in [0, {MAX_FAMILY_INDEX}], got {index}")
     sc = family.generate(seed, index + 1, f"{family.prefix}_s{seed}")[index]
     path = cache_dir() / "scenarios" / f"{sc.name}.toml"
     if not path.exists():
@@ -124,8 +121,6 @@ def resolve_scenarios(
             else:
                 out.append(load_maps(item, z=z))
         except QuadgslError as exc:
-            if str(exc).startswith("scenarios: "):
-                raise
             raise QuadgslError(f"scenarios: {exc}") from None
     return out
 

@@ -9,7 +9,7 @@ import pytest
 
 from quadgsl import QuadgslError
 from quadgsl.envs.body_vector import body_vector_env, worker_cpus
-from quadgsl.search.synthetic import SyntheticField, SyntheticScenario
+from quadgsl.search.synthetic import SyntheticField
 
 from .test_body_env import TINY
 
@@ -22,7 +22,6 @@ def test_worker_cpus_cycle_over_the_allowed_cpus() -> None:
 
 @pytest.mark.slow
 def test_pinned_workers_step_and_match_unpinned_workers() -> None:
-    assert isinstance(TINY, SyntheticScenario)
     opts = {"scenario": TINY, "field": SyntheticField(TINY), "start": "a", "max_steps": 2}
     runs = []
     mine = os.sched_getaffinity(0)
