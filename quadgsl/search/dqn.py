@@ -329,7 +329,9 @@ def _evaluate(run: _Run, job: _Job) -> dict[str, Any]:
 
 
 def _checkpoint(run: _Run, job: _Job) -> None:
-    """``checkpoint.pt``, ``policy.pt``, ``train.csv`` and ``eval.csv`` of the run so far."""
+    """``checkpoint.pt``, ``policy.pt``, ``train.csv`` and ``eval.csv`` of the run so far, and the
+    ``policy_STEPS.pt`` snapshot unless this step's held-out evaluation just wrote it (with its
+    ``eval`` row in the metadata)."""
     steps = run.it * job.cfg.num_envs
     progress_state = {
         "it": run.it,
@@ -357,7 +359,12 @@ def _checkpoint(run: _Run, job: _Job) -> None:
         job.out / "checkpoint.pt",
     )
     meta = {"steps": steps, "train_maps": job.train_names}
-    save_torch(policy_payload(run.q, job.obs_cfg, job.env_cfg, meta), job.out / "policy.pt")
+    payload = policy_payload(run.q, job.obs_cfg, job.env_cfg, meta)
+    save_torch(payload, job.out / "policy.pt")
+    if not run.eval_rows or run.eval_rows[-1]["step"] != steps:
+        # a snapshot at every checkpoint, not only at held-out evaluations (a run without
+        # held-out maps or with --eval-every 0 still leaves snapshots to select from)
+        save_torch(payload, job.out / f"policy_{steps:08d}.pt")
     _write_csv(job.out / "train.csv", LOG_FIELDS, run.log_rows)
     _write_csv(job.out / "eval.csv", EVAL_FIELDS, run.eval_rows)
 
@@ -388,7 +395,7 @@ def train(
 ) -> TrainResult:
     """Train a Dueling DQN on ``train_maps`` (list of GridMaps) and write ``out``/:
     ``checkpoint.pt``, ``policy.pt`` (latest weights), ``policy_STEPS.pt`` (weights at each held-out
-    evaluation), ``policy_best.pt`` (best held-out success so far), ``train.csv``, ``eval.csv``,
+    evaluation and each checkpoint), ``policy_best.pt`` (best held-out success so far), ``train.csv``, ``eval.csv``,
     ``curve.png``, ``config.json``.
 
     ``stop_after``: stop (with a checkpoint) after this many steps — used to test resumption.

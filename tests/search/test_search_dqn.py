@@ -101,6 +101,24 @@ def test_resumed_run_ends_where_the_uninterrupted_run_ends(maps, tmp_path):
     assert (tmp_path / "full" / "curve.png").stat().st_size > 0
     _net, obs_cfg, _, meta = load_policy_checkpoint(tmp_path / "full" / "checkpoint.pt")
     assert obs_cfg == OBS and meta["steps"] == 768
+    # a snapshot at every checkpoint although nothing was evaluated (eval_every=0): the last
+    # one holds the final weights, and the resumed run left the same snapshots
+    for run in ("full", "part"):
+        snaps = sorted(p.name for p in (tmp_path / run).glob("policy_0*.pt"))
+        assert snaps == ["policy_00000384.pt", "policy_00000768.pt"]
+    last = torch.load(tmp_path / "full" / "policy_00000768.pt", weights_only=True)["model"]
+    for k in a:
+        torch.testing.assert_close(last[k], a[k], rtol=0, atol=0)
+    mid = load_policy_checkpoint(tmp_path / "part" / "policy_00000384.pt")[3]
+    assert mid["steps"] == 384
+
+
+def test_an_evaluated_checkpoint_keeps_its_evaluation_snapshot(maps, tmp_path):
+    cfg = DQNConfig(**{**TINY.to_dict(), "eval_every": 384, "eval_trials": 2})
+    train([maps], [maps], tmp_path, cfg, obs_cfg=OBS, net_cfg=NET, progress=False)
+    for steps in (384, 768):
+        meta = load_policy_checkpoint(tmp_path / f"policy_{steps:08d}.pt")[3]
+        assert meta["steps"] == steps and meta["eval"]["step"] == steps
 
 
 def test_checkpoint_of_another_window_or_architecture_is_a_clear_error(tmp_path):

@@ -138,13 +138,12 @@ def _select_run(maps, tmp_path):
     """A tiny trained run with one ``policy_STEPS.pt`` snapshot and the loaded
     ``benchmarks/select_checkpoint.py`` module."""
     import importlib.util
-    import shutil
     from pathlib import Path
 
     obs = ObsConfig(window=19)
     cfg = DQNConfig(**{**TINY.to_dict(), "total_steps": 128, "learning_starts": 64})
     train([maps], [], tmp_path, cfg, obs_cfg=obs, net_cfg=_net(obs), progress=False)
-    shutil.copy(tmp_path / "policy.pt", tmp_path / "policy_00000128.pt")
+    assert (tmp_path / "policy_00000128.pt").is_file()  # the checkpoint's snapshot
     script = Path(__file__).resolve().parents[2] / "benchmarks" / "select_checkpoint.py"
     spec = importlib.util.spec_from_file_location("select_checkpoint", script)
     assert spec is not None and spec.loader is not None
