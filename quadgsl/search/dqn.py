@@ -395,8 +395,8 @@ def train(
 ) -> TrainResult:
     """Train a Dueling DQN on ``train_maps`` (list of GridMaps) and write ``out``/:
     ``checkpoint.pt``, ``policy.pt`` (latest weights), ``policy_STEPS.pt`` (weights at each held-out
-    evaluation and each checkpoint), ``policy_best.pt`` (best held-out success so far), ``train.csv``, ``eval.csv``,
-    ``curve.png``, ``config.json``.
+    evaluation and each checkpoint), ``policy_best.pt`` (best held-out success so far),
+    ``train.csv``, ``eval.csv``, ``curve.png``, ``config.json``.
 
     ``stop_after``: stop (with a checkpoint) after this many steps — used to test resumption.
     A folder that already holds a run is refused unless ``resume`` (which must be asked with the
