@@ -137,19 +137,11 @@ def test_train_bad_pool_input_is_one_line_and_exit_2(capsys, tmp_path, extra, wo
 def _select_run(maps, tmp_path):
     """A tiny trained run with one ``policy_STEPS.pt`` snapshot and the loaded
     ``benchmarks/select_checkpoint.py`` module."""
-    import importlib.util
-    from pathlib import Path
-
     obs = ObsConfig(window=19)
     cfg = DQNConfig(**{**TINY.to_dict(), "total_steps": 128, "learning_starts": 64})
     train([maps], [], tmp_path, cfg, obs_cfg=obs, net_cfg=_net(obs), progress=False)
     assert (tmp_path / "policy_00000128.pt").is_file()  # the checkpoint's snapshot
-    script = Path(__file__).resolve().parents[2] / "benchmarks" / "select_checkpoint.py"
-    spec = importlib.util.spec_from_file_location("select_checkpoint", script)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return _load_script("select_checkpoint")
 
 
 @pytest.mark.slow
@@ -183,6 +175,52 @@ def test_select_checkpoint_budget_scores_success_within_it(maps, tmp_path, capsy
     assert outs[1]["success_rate"] == outs[None]["success_rate"]  # same episodes
     with pytest.raises(SystemExit, match="--budget must be >= 1"):
         mod.main([*argv, "--budget", "0"])
+
+
+def _load_script(name: str):
+    import importlib.util
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[2] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, script)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.slow
+def test_ship_checkpoint_adds_recipe_and_selection_and_keeps_the_weights(
+    maps, tmp_path, capsys
+) -> None:
+    import json
+
+    sel = _select_run(maps, tmp_path / "run")
+    argv = ["--run", str(tmp_path / "run"), "--scenarios", "synthetic:empty", "--trials", "3"]
+    assert sel.main([*argv, "--budget", "150", "--json"]) == 0
+    (tmp_path / "select.json").write_text(capsys.readouterr().out)
+    ship = _load_script("ship_checkpoint")
+    out = tmp_path / "shipped.pt"
+    args = ["--selection", str(tmp_path / "select.json"), "--validation", "synthetic empty"]
+    assert ship.main([*args, "--out", str(out)]) == 0
+    a = torch.load(tmp_path / "run" / "policy_00000128.pt", weights_only=True)
+    b = torch.load(out, weights_only=True)
+    for k in a["model"]:
+        torch.testing.assert_close(a["model"][k], b["model"][k], rtol=0, atol=0)
+    meta = json.loads(b["meta"])
+    assert meta["recipe"] == json.loads((tmp_path / "run" / "config.json").read_text())
+    assert meta["selection"]["budget"] == 150 and meta["selection"]["step"] == meta["steps"]
+    assert meta["selection"]["validation"] == "synthetic empty"
+    load_policy_checkpoint(out)  # loads as a policy
+    # an existing file is kept without --force; a selection without a best is refused
+    capsys.readouterr()
+    assert ship.main([*args, "--out", str(out)]) == 2
+    assert "exists" in capsys.readouterr().err
+    (tmp_path / "bad.json").write_text('{"snapshots": []}')
+    bad = ["--selection", str(tmp_path / "bad.json"), "--validation", "x"]
+    assert ship.main([*bad, "--out", str(tmp_path / "other.pt")]) == 2
+    assert "no 'best' snapshot" in capsys.readouterr().err
+    assert not (tmp_path / "other.pt").exists()
 
 
 @pytest.mark.slow
