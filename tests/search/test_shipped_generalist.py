@@ -30,6 +30,8 @@ def test_the_generalists_are_robot_sensing_coarse_and_record_their_recipe() -> N
     named = (
         ("generalist", False),
         ("generalist-blind", True),
+        ("generalist-15m", False),
+        ("generalist-blind-15m", True),
         ("generalist-450", False),
         ("generalist-blind-450", True),
     )
@@ -56,17 +58,26 @@ def test_the_generalist_decides_on_a_robot_sensing_grid() -> None:
 
 
 def test_the_shipped_pairs_are_selected_on_their_budget() -> None:
-    """``generalist``/``generalist-blind``: the snapshot with the best validation success within
-    150 decisions; the ``-450`` pair: within 450 (the episode budget), from the same runs."""
-    for name, budget in (("generalist", 150), ("generalist-blind", 150)):
+    """``generalist``/``generalist-blind`` (trained with the ``large`` family) and the ``-15m``
+    pair: scored on validation success within 150 decisions; the ``-450`` pair: within 450 (the
+    episode budget), from the same runs as the ``-15m`` pair."""
+    named = ("generalist", "generalist-blind", "generalist-15m", "generalist-blind-15m")
+    for name in named:
         meta = json.loads(torch.load(SHIPPED_CHECKPOINTS[name], weights_only=True)["meta"])
-        assert meta["selection"]["budget"] == budget
+        assert meta["selection"]["budget"] == 150
         assert 0 < meta["selection"]["success_within_budget"] <= meta["selection"]["success_rate"]
     for name in ("generalist-450", "generalist-blind-450"):
         meta = json.loads(torch.load(SHIPPED_CHECKPOINTS[name], weights_only=True)["meta"])
         assert "budget" not in meta["selection"]
-    pairs = (("generalist", "generalist-450"), ("generalist-blind", "generalist-blind-450"))
+    pairs = (("generalist-15m", "generalist-450"), ("generalist-blind-15m", "generalist-blind-450"))
     for a, b in pairs:
         ma = json.loads(torch.load(SHIPPED_CHECKPOINTS[a], weights_only=True)["meta"])
         mb = json.loads(torch.load(SHIPPED_CHECKPOINTS[b], weights_only=True)["meta"])
         assert ma["recipe"] == mb["recipe"]  # one run, two snapshots
+    # the current pair trained on the same pool, the `large` family in it
+    ma, mb = (
+        json.loads(torch.load(SHIPPED_CHECKPOINTS[n], weights_only=True)["meta"])
+        for n in ("generalist", "generalist-blind")
+    )
+    assert ma["train_maps"] == mb["train_maps"]
+    assert any(m.startswith("large_pool") for m in ma["train_maps"])
