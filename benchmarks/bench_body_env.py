@@ -20,7 +20,8 @@ the speed-up below the number of processes whatever the env costs. ``env_autores
 ``vector`` alternate over ``--rounds`` rounds (each round both, on every start), so both halves
 of a round see the same machine load; the median round is reported with every round's ratio, and
 ``--ceiling S`` also measures ``bench_parallel_walk.py``'s two-walk scaling (walks of S simulated
-seconds: the machine's two-process ceiling) in each round. ``--pin`` pins the vector's workers
+seconds: the machine's two-process ceiling) in each round, its median (``ceiling_median``) and
+``vector_over_ceiling`` = ``vector_over_env / ceiling_median``. ``--pin`` pins the vector's workers
 one per CPU (``quadgsl.envs.body_vector``). ``vector_policy_share``: the part of the vector
 run's wall time the parent spends in the policy. The policy's torch runs on one thread
 in all figures, so its idle threads do not spin against the workers. The single-process figures
@@ -202,6 +203,15 @@ def _scaling(
     }
 
 
+def _over_ceiling(vector_over_env: float, ceiling_rounds: list[float]) -> dict[str, float]:
+    """The ceiling's median round and the vector scaling as a fraction of it (``{}`` without
+    ``--ceiling``): how much of what the host's two processes give at all the env reaches."""
+    if not ceiling_rounds:
+        return {}
+    med = float(np.median(ceiling_rounds))
+    return {"ceiling_median": round(med, 3), "vector_over_ceiling": round(vector_over_env / med, 3)}
+
+
 def _ceiling_pool() -> Any:
     """Two warmed-up spawn workers for :func:`_ceiling`."""
     import multiprocessing as mp
@@ -296,6 +306,7 @@ def main(argv: list[str] | None = None) -> int:
         "vector_over_env_rounds": scaling["vector_over_env_rounds"],
         "vector_policy_share": round(scaling["vector_policy_share"], 4),
         "ceiling_rounds": scaling["ceiling_rounds"],
+        **_over_ceiling(scaling["vector_over_env"], scaling["ceiling_rounds"]),
         "load_average": [round(v, 2) for v in os.getloadavg()],
         "cpu_count": os.cpu_count(),
     }

@@ -32,4 +32,9 @@ def test_rounds_and_ceiling_are_reported_per_round(tmp_path: Path) -> None:
     assert res["rounds"] == 2 and len(res["vector_over_env_rounds"]) == 2
     assert len(res["ceiling_rounds"]) == 2 and all(r > 0 for r in res["ceiling_rounds"])
     assert res["vector_over_env"] in res["vector_over_env_rounds"]
+    med = sorted(res["ceiling_rounds"])
+    assert res["ceiling_median"] == pytest.approx((med[0] + med[1]) / 2, abs=1e-3)
+    assert res["vector_over_ceiling"] == pytest.approx(
+        res["vector_over_env"] / res["ceiling_median"], abs=2e-3
+    )
     assert 0 <= res["vector_policy_share"] < 1
