@@ -16,6 +16,11 @@ run with that mode. The chosen snapshot is then evaluated on the test suites sep
     quadgsl fields generate --family gaden-like --seed 1331 --n 4 --prefix gaden_val --out runs/val
     python benchmarks/select_checkpoint.py --run runs/generalist --scenarios runs/val/*.toml \\
         --trials 50 --json
+
+``--checkpoints A.pt B.pt ...`` scores named snapshots instead of a run's, e.g. to confirm a
+choice: the best of a selection is the maximum of several noisy scores, so the top snapshots (and
+the one shipped today) are scored again with another ``--seed`` (other starts and launch times on
+the same validation maps) before one replaces another.
 """
 
 from __future__ import annotations
@@ -27,11 +32,30 @@ import sys
 from pathlib import Path
 
 
+def _snapshot_step(path: Path) -> int:
+    """The training step a named checkpoint holds (its metadata's ``steps``)."""
+    from quadgsl import QuadgslError
+    from quadgsl.search.checkpoint import load_policy_checkpoint
+
+    steps = load_policy_checkpoint(path)[3].get("steps")
+    if not isinstance(steps, int):
+        raise QuadgslError(f"checkpoint {path} records no training step (meta 'steps')")
+    return steps
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    ap.add_argument("--run", required=True, help="training run directory (holds policy_STEPS.pt)")
+    src = ap.add_mutually_exclusive_group(required=True)
+    src.add_argument("--run", help="training run directory (holds policy_STEPS.pt)")
+    src.add_argument(
+        "--checkpoints",
+        nargs="+",
+        metavar="PT",
+        help="named snapshots instead of a run's (e.g. the top of two runs' selections, "
+        "re-scored with another --seed to confirm the choice)",
+    )
     ap.add_argument(
         "--scenarios", nargs="+", required=True, help="validation scenarios (names or files)"
     )
@@ -56,10 +80,17 @@ def main(argv: list[str] | None = None) -> int:
     from quadgsl.search.sensing import policy_sensing, sensing_height
 
     snaps = []
-    for p in sorted(Path(args.run).glob("policy_*.pt")):
-        m = re.fullmatch(r"policy_(\d+)\.pt", p.name)
-        if m and int(m.group(1)) >= args.min_step:
-            snaps.append((int(m.group(1)), p))
+    if args.checkpoints:
+        for c in args.checkpoints:
+            try:
+                snaps.append((_snapshot_step(Path(c)), Path(c)))
+            except QuadgslError as exc:
+                raise SystemExit(f"select_checkpoint: {exc}") from None
+    else:
+        for p in sorted(Path(args.run).glob("policy_*.pt")):
+            m = re.fullmatch(r"policy_(\d+)\.pt", p.name)
+            if m and int(m.group(1)) >= args.min_step:
+                snaps.append((int(m.group(1)), p))
     if not snaps:
         raise SystemExit(
             "select_checkpoint: no policy_STEPS.pt snapshot at or after step "
@@ -83,6 +114,11 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for step, path in snaps:
         pol = make_batch_policy(f"dqn:{path}")
+        if (policy_sensing(pol) or "ideal") != sensing:
+            raise SystemExit(
+                f"select_checkpoint: {path} was trained with {policy_sensing(pol) or 'ideal'} "
+                f"sensing, {snaps[0][1]} with {sensing}: score snapshots of one sensing mode"
+            )
         # one batched run over every map, summarised per group
         _, trials = evaluate_policy(pol, maps, args.trials, seed=args.seed, return_trials=True)
         per = {}
@@ -117,6 +153,7 @@ def main(argv: list[str] | None = None) -> int:
             json.dumps(
                 {
                     "run": args.run,
+                    "checkpoints": args.checkpoints,
                     "validation": args.scenarios,
                     "sensing": sensing,
                     "trials": args.trials,

@@ -177,6 +177,29 @@ def test_select_checkpoint_budget_scores_success_within_it(maps, tmp_path, capsy
         mod.main([*argv, "--budget", "0"])
 
 
+@pytest.mark.slow
+def test_select_checkpoint_scores_named_checkpoints(maps, tmp_path, capsys) -> None:
+    import json
+
+    mod = _select_run(maps, tmp_path)
+    snap, final = tmp_path / "policy_00000128.pt", tmp_path / "policy.pt"
+    argv = ["--scenarios", "synthetic:empty", "--trials", "4", "--json"]
+    assert mod.main(["--checkpoints", str(snap), str(final), *argv]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert out["checkpoints"] == [str(snap), str(final)] and out["run"] is None
+    rows = out["snapshots"]
+    assert [r["checkpoint"] for r in rows] == [str(snap), str(final)]
+    assert [r["step"] for r in rows] == [128, 128]  # the step each file's metadata holds
+    # the same run scored through --run gives the snapshot the same figures
+    assert mod.main(["--run", str(tmp_path), *argv]) == 0
+    by_run = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["snapshots"][0]
+    assert by_run["success_rate"] == rows[0]["success_rate"]
+    with pytest.raises(SystemExit, match="does not exist"):
+        mod.main(["--checkpoints", str(tmp_path / "nope.pt"), *argv])
+    with pytest.raises(SystemExit):  # --run and --checkpoints exclude each other
+        mod.main(["--run", str(tmp_path), "--checkpoints", str(snap), *argv])
+
+
 def _load_script(name: str):
     import importlib.util
     from pathlib import Path
