@@ -84,7 +84,10 @@ DEFAULT_CHECKPOINT = Path(__file__).resolve().parent / "checkpoints" / "dqn_defa
 SHIPPED_CHECKPOINTS = {
     "generalist": DEFAULT_CHECKPOINT.with_name("dqn_generalist.pt"),
     "generalist-blind": DEFAULT_CHECKPOINT.with_name("dqn_generalist_blind.pt"),
-    # the previous pair: trained on 15 m maps only (no `large` family), chosen within 150
+    # the previous pair: the same pool and recipe over 1M steps (its last weights)
+    "generalist-1m": DEFAULT_CHECKPOINT.with_name("dqn_generalist_1m.pt"),
+    "generalist-blind-1m": DEFAULT_CHECKPOINT.with_name("dqn_generalist_blind_1m.pt"),
+    # the pair before: trained on 15 m maps only (no `large` family), chosen within 150
     "generalist-15m": DEFAULT_CHECKPOINT.with_name("dqn_generalist_15m.pt"),
     "generalist-blind-15m": DEFAULT_CHECKPOINT.with_name("dqn_generalist_blind_15m.pt"),
     # the same runs' snapshots chosen on success within 450 decisions (the first shipped pair)

@@ -30,6 +30,8 @@ def test_the_generalists_are_robot_sensing_coarse_and_record_their_recipe() -> N
     named = (
         ("generalist", False),
         ("generalist-blind", True),
+        ("generalist-1m", False),
+        ("generalist-blind-1m", True),
         ("generalist-15m", False),
         ("generalist-blind-15m", True),
         ("generalist-450", False),
@@ -58,10 +60,17 @@ def test_the_generalist_decides_on_a_robot_sensing_grid() -> None:
 
 
 def test_the_shipped_pairs_are_selected_on_their_budget() -> None:
-    """``generalist``/``generalist-blind`` (trained with the ``large`` family) and the ``-15m``
-    pair: scored on validation success within 150 decisions; the ``-450`` pair: within 450 (the
-    episode budget), from the same runs as the ``-15m`` pair."""
-    named = ("generalist", "generalist-blind", "generalist-15m", "generalist-blind-15m")
+    """``generalist``/``generalist-blind`` (2M steps with the ``large`` family), the ``-1m`` and
+    the ``-15m`` pairs: scored on validation success within 150 decisions; the ``-450`` pair:
+    within 450 (the episode budget), from the same runs as the ``-15m`` pair."""
+    named = (
+        "generalist",
+        "generalist-blind",
+        "generalist-1m",
+        "generalist-blind-1m",
+        "generalist-15m",
+        "generalist-blind-15m",
+    )
     for name in named:
         meta = json.loads(torch.load(SHIPPED_CHECKPOINTS[name], weights_only=True)["meta"])
         assert meta["selection"]["budget"] == 150
@@ -74,10 +83,20 @@ def test_the_shipped_pairs_are_selected_on_their_budget() -> None:
         ma = json.loads(torch.load(SHIPPED_CHECKPOINTS[a], weights_only=True)["meta"])
         mb = json.loads(torch.load(SHIPPED_CHECKPOINTS[b], weights_only=True)["meta"])
         assert ma["recipe"] == mb["recipe"]  # one run, two snapshots
-    # the current pair trained on the same pool, the `large` family in it
-    ma, mb = (
-        json.loads(torch.load(SHIPPED_CHECKPOINTS[n], weights_only=True)["meta"])
-        for n in ("generalist", "generalist-blind")
-    )
-    assert ma["train_maps"] == mb["train_maps"]
-    assert any(m.startswith("large_pool") for m in ma["train_maps"])
+    # the current pair and the -1m pair trained on one pool, the `large` family in it
+    meta = {
+        n: json.loads(torch.load(SHIPPED_CHECKPOINTS[n], weights_only=True)["meta"])
+        for n in ("generalist", "generalist-blind", "generalist-1m", "generalist-blind-1m")
+    }
+    pools = {n: m["train_maps"] for n, m in meta.items()}
+    assert len({tuple(p) for p in pools.values()}) == 1
+    assert any(m.startswith("large_pool") for m in pools["generalist"])
+    steps = {n: m["recipe"]["train"]["total_steps"] for n, m in meta.items()}
+    assert steps == {
+        "generalist": 2_000_000,
+        "generalist-blind": 2_000_000,
+        "generalist-1m": 1_000_000,
+        "generalist-blind-1m": 1_000_000,
+    }
+    # the 2M-step pair was confirmed against the 1M-step one with another seed
+    assert "confirmation" in meta["generalist"]["selection"]["validation"]
