@@ -6,16 +6,19 @@
 #   benchmarks/train_generalist.sh [OUT]             the full recipe (default OUT=runs/generalist)
 #   PILOT=1 benchmarks/train_generalist.sh runs/pilot   the small pilot (6.9 min after its field
 #                                                       builds on 2 cores at load 1-2)
-# Knobs (environment): FAMILIES, POOL, STEPS, COARSE, SHAPING, TRIALS, POOL_DURATION, BLIND=0
-# (no blind run), TRAIN_FLAGS="--noise-gain 0.5 2" (extra train flags, both runs), SELECT_BUDGET=150
-# (select on success within 150 decisions), SUITES="wide large" (the test suites benched).
+# Knobs (environment): FAMILIES, POOL, STEPS, CKPT_EVERY (snapshot spacing), EVAL_EVERY (held-out
+# evaluations during training; 0 = none), COARSE, SHAPING, TRIALS (selection trials per map),
+# POOL_DURATION, BLIND=0 (no blind run), TRAIN_FLAGS="--noise-gain 0.5 2" (extra train flags, both
+# runs), SELECT_BUDGET (score success within N decisions; 150 for the full recipe), MIN_STEP
+# (snapshots scored from this step on; half the run), CONFIRM_TRIALS (the confirmation of the
+# two best snapshots with seed 1; 0 = none), SUITES="wide large" (the test suites benched).
 #
 # Expected costs on 2 cores (measured pieces in docs/search.md, "Training a generalist"):
 #   fields: a 15 m map (classic, wide, gaden-like) 15-80 s per build under load 5-6, two at a
 #   time (--workers 2); 48 maps ≈ 15-30 min once. A large (20-30 m) map costs up to ~26 min at its
 #   300 s duration; the pool shortens its pool maps with --pool-duration (the test maps keep theirs).
-#   training: ~2200 steps/s between evaluations at 32 environments (pilot, load 1-2): 1e6 steps
-#   ≈ 8-12 min per network with its evaluations; the sighted and blind runs fit 60 min.
+#   training: the sighted and blind runs side by side, one core each: 2e6 steps took 30 min
+#   (sighted, ~1100 steps/s) and 20 min (blind) on the 25 Dec half-speed host.
 #   selection: snapshots × validation maps × TRIALS episodes, batched (minutes).
 # Seeds: the pool draws --pool-seed 2000 (+1 per family); test seeds (2, 1301-1303) and validation
 # seeds (4, 1311-1313, 1321-1323, 1331-1333) are refused by the pool and never trained on.
@@ -31,9 +34,12 @@ if [[ "$PILOT" == 1 ]]; then
   COARSE=2; DURATION_FLAG=()
 else
   FAMILIES=${FAMILIES:-classic,wide,gaden-like,large}; POOL=${POOL:-48}; NVAL=${NVAL:-4}
-  STEPS=${STEPS:-1000000}; EVAL_EVERY=${EVAL_EVERY:-100000}; TRIALS=${TRIALS:-50}
+  STEPS=${STEPS:-2000000}; EVAL_EVERY=${EVAL_EVERY:-0}; TRIALS=${TRIALS:-20}
   COARSE=${COARSE:-4}; DURATION_FLAG=(--pool-duration "${POOL_DURATION:-150}")
+  SELECT_BUDGET=${SELECT_BUDGET-150}; CONFIRM_TRIALS=${CONFIRM_TRIALS:-50}
 fi
+CKPT_EVERY=${CKPT_EVERY:-$(( EVAL_EVERY > 0 ? EVAL_EVERY : STEPS / 8 ))}
+MIN_STEP=${MIN_STEP:-$(( STEPS / 2 ))}
 # potential-based reward shaping (training only, quadgsl.search.shaping), the same for both runs
 SHAPING=${SHAPING:-0.02}
 # extra train flags for both runs, e.g. TRAIN_FLAGS="--noise-gain 0.5 2"
@@ -51,37 +57,56 @@ for f in "${FAMS[@]}"; do
 done
 
 # 2. pool + training (robot sensing, coarse second window, release-rate gain per episode);
-#    the pool's fields are built first, two processes, with a progress bar
-$Q train --families "$FAMILIES" --pool "$POOL" --pool-seed 2000 "${DURATION_FLAG[@]}" \
-  --coarse "$COARSE" --conc-gain 0.3 3 --shaping "$SHAPING" --sensing robot --steps "$STEPS" \
-  --eval-every "$EVAL_EVERY" --checkpoint-every "$EVAL_EVERY" --eval-trials "$TRIALS" \
-  --eval-scenarios "$VAL"/*.toml --out "$OUT/sighted" "${EXTRA[@]}" --json | tail -1 \
-  > "$OUT/sighted.json"
-
-# 3. the dqn-blind reference: the same recipe without the concentration and wind channels
+#    the pool's fields are built first (two processes, with a progress bar), then
+# 3. the dqn-blind reference (the same recipe without the concentration and wind channels) trains
+#    beside the sighted run, one process each, once the pool is in the cache
+EVAL_FLAGS=(--eval-every "$EVAL_EVERY" --checkpoint-every "$CKPT_EVERY")
+(( EVAL_EVERY > 0 )) && EVAL_FLAGS+=(--eval-trials "$TRIALS" --eval-scenarios "$VAL"/*.toml)
+COMMON=(--families "$FAMILIES" --pool "$POOL" --pool-seed 2000 "${DURATION_FLAG[@]}"
+  --coarse "$COARSE" --shaping "$SHAPING" --sensing robot --steps "$STEPS" "${EVAL_FLAGS[@]}"
+  "${EXTRA[@]}")
+$Q train "${COMMON[@]}" --conc-gain 0.3 3 --out "$OUT/sighted" --json | tail -1 \
+  > "$OUT/sighted.json" &
+SIGHTED=$!
 if [[ "${BLIND:-1}" == 1 ]]; then
-  $Q train --families "$FAMILIES" --pool "$POOL" --pool-seed 2000 "${DURATION_FLAG[@]}" \
-    --coarse "$COARSE" --blind --shaping "$SHAPING" --sensing robot --steps "$STEPS" \
-    --eval-every "$EVAL_EVERY" --checkpoint-every "$EVAL_EVERY" --eval-trials "$TRIALS" \
-    --eval-scenarios "$VAL"/*.toml --out "$OUT/blind" "${EXTRA[@]}" --json | tail -1 \
-    > "$OUT/blind.json"
+  # train.csv appears when the sighted run starts training, its pool's fields built
+  while [[ ! -f "$OUT/sighted/train.csv" ]] && kill -0 "$SIGHTED" 2> /dev/null; do sleep 10; done
+  $Q train "${COMMON[@]}" --blind --workers 1 --out "$OUT/blind" --json | tail -1 \
+    > "$OUT/blind.json" &
+  wait $!
 fi
+wait "$SIGHTED"
 
-# 4. model selection on the validation maps, per family (test maps never used); SELECT_BUDGET=N
-#    scores success within N decisions (select_checkpoint.py --budget)
+# 4. model selection on the validation maps, per family (test maps never used): every snapshot
+#    from MIN_STEP on, TRIALS per map (seed 0); then the two best again with CONFIRM_TRIALS per map
+#    and seed 1 (other starts), which names the chosen one. SELECT_BUDGET=N scores success within
+#    N decisions (select_checkpoint.py --budget)
 BUDGET_FLAG=()
 [[ -n "${SELECT_BUDGET:-}" ]] && BUDGET_FLAG=(--budget "$SELECT_BUDGET")
+SEL=(nice -n 19 python benchmarks/select_checkpoint.py --scenarios "$VAL"/*.toml "${BUDGET_FLAG[@]}")
 for run in sighted blind; do
   [[ -d "$OUT/$run" ]] || continue
-  nice -n 19 python benchmarks/select_checkpoint.py --run "$OUT/$run" --scenarios "$VAL"/*.toml \
-    --trials "$TRIALS" "${BUDGET_FLAG[@]}" --json | tail -1 > "$OUT/select_$run.json"
+  "${SEL[@]}" --run "$OUT/$run" --trials "$TRIALS" --min-step "$MIN_STEP" --json | tail -1 \
+    > "$OUT/select_$run.json"
+  CHOSEN="$OUT/select_$run.json"
+  if (( ${CONFIRM_TRIALS:-0} > 0 )); then
+    read -ra TOP2 <<< "$(python -c "import json,sys
+rows = json.load(open(sys.argv[1]))['snapshots']
+key = 'success_within_budget' if 'success_within_budget' in rows[0] else 'success_rate'
+rows.sort(key=lambda r: (-r[key], r['mean_steps']))
+print(' '.join(r['checkpoint'] for r in rows[:2]))" "$OUT/select_$run.json")"
+    "${SEL[@]}" --checkpoints "${TOP2[@]}" --trials "$CONFIRM_TRIALS" --seed 1 --json | tail -1 \
+      > "$OUT/confirm_$run.json"
+    CHOSEN="$OUT/confirm_$run.json"
+  fi
+  cp "$CHOSEN" "$OUT/chosen_$run.json"
 done
 BEST=$(python -c "import json,sys;print(json.load(open(sys.argv[1]))['best']['checkpoint'])" \
-  "$OUT/select_sighted.json")
+  "$OUT/chosen_sighted.json")
 BLIND_SPEC=dqn-blind
-if [[ -f "$OUT/select_blind.json" ]]; then
+if [[ -f "$OUT/chosen_blind.json" ]]; then
   BLIND_SPEC="dqn-blind:$(python -c "import json,sys;print(json.load(open(sys.argv[1]))['best']['checkpoint'])" \
-    "$OUT/select_blind.json")"
+    "$OUT/chosen_blind.json")"
 fi
 
 # 5. benchmark: the selected checkpoint against the references and baselines, on the validation
