@@ -129,9 +129,15 @@ def main(argv: list[str] | None = None) -> int:
                 per[g]["success_within_budget"] = sum(
                     t.success and t.steps <= args.budget for t in ts
                 ) / len(ts)
+        by_map: dict[str, float] = {}  # success (within the budget) per validation map
+        for m in maps:
+            ts = [t for t in trials if t.scenario == m.name]
+            hit = [t.success and (args.budget is None or t.steps <= args.budget) for t in ts]
+            by_map[m.name] = round(sum(hit) / max(len(ts), 1), 4)
         row = {
             "step": step,
             "checkpoint": str(path),
+            "maps": by_map,
             "success_rate": round(sum(r["success_rate"] for r in per.values()) / len(per), 4),
             "mean_steps": round(sum(r["mean_steps"] for r in per.values()) / len(per), 2),
             "groups": {g: {k: r[k] for k in keep} for g, r in per.items()},

@@ -156,6 +156,9 @@ def test_select_checkpoint_scores_each_validation_group(maps, tmp_path, capsys) 
     assert set(best["groups"]) == {"synthetic:empty", "synthetic:boxes"}
     rates = [g["success_rate"] for g in best["groups"].values()]
     assert best["success_rate"] == pytest.approx(sum(rates) / 2, abs=1e-4)
+    # one map per group here: the per-map scores are the groups' (maps by their own names)
+    assert sorted(best["maps"]) == ["synthetic-boxes", "synthetic-empty"]
+    assert sorted(best["maps"].values()) == pytest.approx(sorted(rates), abs=1e-4)
 
 
 @pytest.mark.slow
