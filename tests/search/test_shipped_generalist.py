@@ -98,5 +98,6 @@ def test_the_shipped_pairs_are_selected_on_their_budget() -> None:
         "generalist-1m": 1_000_000,
         "generalist-blind-1m": 1_000_000,
     }
-    # the 2M-step pair was confirmed against the 1M-step one with another seed
-    assert "confirmation" in meta["generalist"]["selection"]["validation"]
+    # the 2M-step pair was chosen against the 1M-step one on the 8-maps-per-family validation set
+    for n in ("generalist", "generalist-blind"):
+        assert meta[n]["selection"]["validation"].startswith("31 validation maps")
