@@ -10,8 +10,9 @@
 # evaluations during training; 0 = none), COARSE, SHAPING, TRIALS (selection trials per map),
 # POOL_DURATION, BLIND=0 (no blind run), TRAIN_FLAGS="--noise-gain 0.5 2" (extra train flags, both
 # runs), SELECT_BUDGET (score success within N decisions; 150 for the full recipe), MIN_STEP
-# (snapshots scored from this step on; half the run), CONFIRM_TRIALS (the confirmation of the
-# two best snapshots with seed 1; 0 = none), SUITES="wide large" (the test suites benched).
+# (snapshots scored from this step on; half the run), NVAL (validation maps per family; 8: four
+# gave choices the test suites contradicted), CONFIRM_TRIALS (re-score the two best snapshots
+# with seed 1; 0 = none, the default), SUITES="wide large" (the test suites benched).
 #
 # Expected costs on 2 cores (measured pieces in docs/search.md, "Training a generalist"):
 #   fields: a 15 m map (classic, wide, gaden-like) 15-80 s per build under load 5-6, two at a
@@ -33,10 +34,10 @@ if [[ "$PILOT" == 1 ]]; then
   EVAL_EVERY=${EVAL_EVERY:-50000}; TRIALS=${TRIALS:-20}
   COARSE=2; DURATION_FLAG=()
 else
-  FAMILIES=${FAMILIES:-classic,wide,gaden-like,large}; POOL=${POOL:-48}; NVAL=${NVAL:-4}
+  FAMILIES=${FAMILIES:-classic,wide,gaden-like,large}; POOL=${POOL:-48}; NVAL=${NVAL:-8}
   STEPS=${STEPS:-2000000}; EVAL_EVERY=${EVAL_EVERY:-0}; TRIALS=${TRIALS:-20}
   COARSE=${COARSE:-4}; DURATION_FLAG=(--pool-duration "${POOL_DURATION:-150}")
-  SELECT_BUDGET=${SELECT_BUDGET-150}; CONFIRM_TRIALS=${CONFIRM_TRIALS:-50}
+  SELECT_BUDGET=${SELECT_BUDGET-150}; CONFIRM_TRIALS=${CONFIRM_TRIALS:-0}
 fi
 CKPT_EVERY=${CKPT_EVERY:-$(( EVAL_EVERY > 0 ? EVAL_EVERY : STEPS / 8 ))}
 MIN_STEP=${MIN_STEP:-$(( STEPS / 2 ))}
