@@ -203,6 +203,25 @@ def test_select_checkpoint_scores_named_checkpoints(maps, tmp_path, capsys) -> N
         mod.main(["--run", str(tmp_path), "--checkpoints", str(snap), *argv])
 
 
+@pytest.mark.slow
+def test_ensemble_of_one_snapshot_twice_scores_as_the_snapshot(maps, tmp_path, capsys) -> None:
+    import json
+
+    sel = _select_run(maps, tmp_path)
+    snap = str(tmp_path / "policy_00000128.pt")
+    argv = ["--scenarios", "synthetic:empty", "--trials", "4", "--budget", "150", "--json"]
+    assert sel.main(["--checkpoints", snap, *argv]) == 0
+    single = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["best"]
+    ens = _load_script("ensemble_validation")
+    assert ens.main(["--checkpoints", snap, snap, *argv]) == 0
+    out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    # the mean Q of two copies is the copy's Q: the same greedy actions, the same trials
+    assert out["success_within_budget"] == single["success_within_budget"]
+    assert out["success_rate"] == single["success_rate"]
+    with pytest.raises(SystemExit, match="ensemble_validation"):
+        ens.main(["--checkpoints", str(tmp_path / "nope.pt"), *argv])
+
+
 def _load_script(name: str):
     import importlib.util
     from pathlib import Path
