@@ -11,9 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import sys
-from pathlib import Path
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -32,7 +30,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from quadgsl import QuadgslError
     from quadgsl.search.evaluate import evaluate_policy
-    from quadgsl.search.maps import load_maps
+    from quadgsl.search.maps import grouped_maps
     from quadgsl.search.policies import make_batch_policy
     from quadgsl.search.sensing import policy_sensing, sensing_height
 
@@ -51,11 +49,7 @@ def main(argv: list[str] | None = None) -> int:
         if len(layouts) > 1 or len(modes) > 1:
             raise QuadgslError("the checkpoints differ in observation layout or sensing mode")
         sensing = modes.pop()
-        maps, group_of = [], {}
-        for s in args.scenarios:
-            m = load_maps(s, z=sensing_height(sensing))
-            group_of[m.name] = re.sub(r"_\d+$", "", Path(s).stem)
-            maps.append(m)
+        maps, group_of = grouped_maps(args.scenarios, z=sensing_height(sensing))
     except QuadgslError as exc:
         raise SystemExit(f"ensemble_validation: {exc}") from None
     pol = pols[0]

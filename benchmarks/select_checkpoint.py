@@ -75,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
 
     from quadgsl import QuadgslError
     from quadgsl.search.evaluate import evaluate_policy, summarize
-    from quadgsl.search.maps import load_maps
+    from quadgsl.search.maps import grouped_maps
     from quadgsl.search.policies import make_batch_policy
     from quadgsl.search.sensing import policy_sensing, sensing_height
 
@@ -98,12 +98,7 @@ def main(argv: list[str] | None = None) -> int:
         )
     try:
         sensing = policy_sensing(make_batch_policy(f"dqn:{snaps[0][1]}")) or "ideal"
-        group_of: dict[str, str] = {}
-        maps = []
-        for s in args.scenarios:
-            m = load_maps(s, z=sensing_height(sensing))
-            group_of[m.name] = re.sub(r"_\d+$", "", Path(s).stem)
-            maps.append(m)
+        maps, group_of = grouped_maps(args.scenarios, z=sensing_height(sensing))
     except QuadgslError as exc:
         raise SystemExit(f"select_checkpoint: {exc}") from None
     groups = sorted(set(group_of.values()))

@@ -26,6 +26,7 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -382,6 +383,23 @@ def load_maps(
         with contextlib.suppress(OSError):
             maps.save(cache_dir() / f"{field_path.stem}-{key}.npz")
     return maps
+
+
+def family_group(spec: str) -> str:
+    """A validation map's family group: its file stem without the trailing ``_NN``
+    (``runs/val/wide_val_03.toml`` → ``wide_val``)."""
+    return re.sub(r"_\d+$", "", Path(spec).stem)
+
+
+def grouped_maps(specs: list[str], z: float) -> tuple[list[GridMaps], dict[str, str]]:
+    """The grid maps of ``specs`` sampled at height ``z``, and each map's family group by name
+    (:func:`family_group`): the validation set of a model selection."""
+    maps, group_of = [], {}
+    for s in specs:
+        m = load_maps(s, z=z)
+        group_of[m.name] = family_group(s)
+        maps.append(m)
+    return maps, group_of
 
 
 def _field_file(spec: str) -> Path | None:
