@@ -29,6 +29,8 @@ def main(argv: list[str] | None = None) -> int:
     import torch
 
     from quadgsl import QuadgslError
+    from quadgsl.experiments.bench_search import MAX_BUDGET
+    from quadgsl.experiments.bench_search_stats import success_within
     from quadgsl.search.evaluate import evaluate_policy
     from quadgsl.search.maps import grouped_maps
     from quadgsl.search.policies import make_batch_policy
@@ -58,12 +60,9 @@ def main(argv: list[str] | None = None) -> int:
     _, trials = evaluate_policy(pol, maps, args.trials, seed=args.seed, return_trials=True)
 
     def rates(ts: list) -> dict[str, float]:
-        n = max(len(ts), 1)
         return {
-            "success_within_budget": round(
-                sum(t.success and t.steps <= args.budget for t in ts) / n, 4
-            ),
-            "success_rate": round(sum(t.success for t in ts) / n, 4),
+            "success_within_budget": round(float(success_within(ts, args.budget).mean()), 4),
+            "success_rate": round(float(success_within(ts, MAX_BUDGET).mean()), 4),
         }
 
     groups = {

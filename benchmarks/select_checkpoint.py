@@ -74,6 +74,8 @@ def main(argv: list[str] | None = None) -> int:
         raise SystemExit(f"select_checkpoint: --budget must be >= 1, got {args.budget}")
 
     from quadgsl import QuadgslError
+    from quadgsl.experiments.bench_search import MAX_BUDGET
+    from quadgsl.experiments.bench_search_stats import success_within
     from quadgsl.search.evaluate import evaluate_policy, summarize
     from quadgsl.search.maps import grouped_maps
     from quadgsl.search.policies import make_batch_policy
@@ -106,6 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     keep = ("success_rate", "mean_steps", "overhead_rate_median")
     if args.budget is not None:
         keep += ("success_within_budget",)
+    limit = MAX_BUDGET if args.budget is None else args.budget
     rows = []
     for step, path in snaps:
         pol = make_batch_policy(f"dqn:{path}")
@@ -121,14 +124,14 @@ def main(argv: list[str] | None = None) -> int:
             ts = [t for t in trials if group_of[t.scenario] == g]
             per[g] = summarize(pol.name, ts)
             if args.budget is not None:
-                per[g]["success_within_budget"] = sum(
-                    t.success and t.steps <= args.budget for t in ts
-                ) / len(ts)
-        by_map: dict[str, float] = {}  # success (within the budget) per validation map
-        for m in maps:
-            ts = [t for t in trials if t.scenario == m.name]
-            hit = [t.success and (args.budget is None or t.steps <= args.budget) for t in ts]
-            by_map[m.name] = round(sum(hit) / max(len(ts), 1), 4)
+                per[g]["success_within_budget"] = float(success_within(ts, args.budget).mean())
+        # success within the budget (the episode's without --budget) per validation map
+        by_map = {
+            m.name: round(
+                float(success_within([t for t in trials if t.scenario == m.name], limit).mean()), 4
+            )
+            for m in maps
+        }
         row = {
             "step": step,
             "checkpoint": str(path),
